@@ -334,7 +334,7 @@ def _report(args: argparse.Namespace) -> int:
 
 def _config(args: argparse.Namespace) -> int:
     from eadrl.envs.maritime.task import MaritimeConfig
-    from eadrl.envs.road.task import RoadConfig
+    from eadrl.envs.road.config import RoadConfig
 
     print(MaritimeConfig.describe())
     print()

@@ -12,14 +12,14 @@
     <route id="south_east" edges="SC CE"/>
     <route id="north_south" edges="NC CS"/>
     <route id="north_west" edges="NC CW"/>
-    <flow id="we" type="mix" route="straight" begin="0" end="1000000" period="exp(0.14)" departLane="random" departSpeed="desired"/>
-    <flow id="wn" type="mix" route="left" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
-    <flow id="ws" type="mix" route="right" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
-    <flow id="ew" type="mix" route="east_west" begin="0" end="1000000" period="exp(0.14)" departLane="random" departSpeed="desired"/>
-    <flow id="es" type="mix" route="east_left" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
-    <flow id="en" type="mix" route="east_right" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
-    <flow id="sn" type="mix" route="south_north" begin="0" end="1000000" period="exp(0.04)" departLane="best" departSpeed="desired"/>
-    <flow id="se" type="mix" route="south_east" begin="0" end="1000000" period="exp(0.01)" departLane="best" departSpeed="desired"/>
-    <flow id="ns" type="mix" route="north_south" begin="0" end="1000000" period="exp(0.04)" departLane="best" departSpeed="desired"/>
-    <flow id="nw" type="mix" route="north_west" begin="0" end="1000000" period="exp(0.01)" departLane="best" departSpeed="desired"/>
+    <flow id="we" type="eadrl_mix" route="straight" begin="0" end="1000000" period="exp(0.14)" departLane="random" departSpeed="desired"/>
+    <flow id="wn" type="eadrl_mix" route="left" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
+    <flow id="ws" type="eadrl_mix" route="right" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
+    <flow id="ew" type="eadrl_mix" route="east_west" begin="0" end="1000000" period="exp(0.14)" departLane="random" departSpeed="desired"/>
+    <flow id="es" type="eadrl_mix" route="east_left" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
+    <flow id="en" type="eadrl_mix" route="east_right" begin="0" end="1000000" period="exp(0.02)" departLane="best" departSpeed="desired"/>
+    <flow id="sn" type="eadrl_mix" route="south_north" begin="0" end="1000000" period="exp(0.04)" departLane="best" departSpeed="desired"/>
+    <flow id="se" type="eadrl_mix" route="south_east" begin="0" end="1000000" period="exp(0.01)" departLane="best" departSpeed="desired"/>
+    <flow id="ns" type="eadrl_mix" route="north_south" begin="0" end="1000000" period="exp(0.04)" departLane="best" departSpeed="desired"/>
+    <flow id="nw" type="eadrl_mix" route="north_west" begin="0" end="1000000" period="exp(0.01)" departLane="best" departSpeed="desired"/>
 </routes>

@@ -21,8 +21,9 @@ from eadrl.baselines.road import (
     mobil_incentive,
     route_lanes,
 )
+from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.envs import RoadEnv, RoadHighwayEnv, RoadIntersectionEnv
-from eadrl.envs.road.task import SIGNAL_RED, RoadConfig, RoadTask
+from eadrl.envs.road.task import SIGNAL_RED, RoadTask
 from eadrl.evaluation.policy import Policy
 from tests.envs.road.helpers import add_car
 

@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.env import NavigationEnv
-from eadrl.envs.road.task import META_ACTIONS, RoadTask
+from eadrl.envs.road.config import META_ACTIONS
+from eadrl.envs.road.task import RoadTask
 
 
 def meta_action_index(action: Any) -> int:

@@ -28,6 +28,8 @@ from eadrl.data_paths import SUMO_NETS_DIR
 NETS_DIR = SUMO_NETS_DIR
 TYPE_FILE = NETS_DIR / "road.typ.xml"
 VTYPE_FILE = NETS_DIR / "vtypes.add.xml"
+#: vehicle types of :data:`VTYPE_FILE` (prefixed so that a user's route file may define its own ``car``)
+CAR_VTYPE, TRUCK_VTYPE, EGO_VTYPE = "eadrl_car", "eadrl_truck", "eadrl_ego"
 
 #: netconvert options of every network: no U-turn connections, rounded junction corners, fixed-time signal
 #: programs, and node coordinates kept as written (no shift of the origin), so SUMO x/y are the source x/y.

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from eadrl.envs.road.networks import CAR_VTYPE, TRUCK_VTYPE
 from eadrl.envs.road.route import RouteGeometry, load_net
 
 if TYPE_CHECKING:
@@ -132,7 +133,7 @@ class CutIn(Scenario):
         speed = task.speed_m_s + float(rng.uniform(3.0, 6.0))
         start = position - float(rng.uniform(5.0, 15.0))
         _clear(task, f"{edge}_{self.from_lane}", start - 10.0, start + 80.0)
-        _spawn(task, task.route.edges[edge_index:], "car", self.from_lane, start, speed)
+        _spawn(task, task.route.edges[edge_index:], CAR_VTYPE, self.from_lane, start, speed)
         self.deadline_s = task.time_s + 15.0
         self.done = False
         self._hint = -1
@@ -162,7 +163,7 @@ class HardBraking(Scenario):
         front = position + gap + 4.5  # a 4.5 m car
         lane_id = f"{edge}_{task.lane_index}"
         _clear(task, lane_id, position + 0.1, front + 30.0)
-        _spawn(task, task.route.edges[edge_index:], "car", task.lane_index, front, max(task.speed_m_s, 5.0))
+        _spawn(task, task.route.edges[edge_index:], CAR_VTYPE, task.lane_index, front, max(task.speed_m_s, 5.0))
         self.brake_time_s = task.time_s + float(rng.uniform(1.0, 4.0))
         self.decel_m_s2 = float(rng.uniform(6.0, 8.0))
         self.release_time_s = np.inf
@@ -237,7 +238,7 @@ class RedLightRunner(Scenario):
             length = api.lane.getLength(lane_id)
             start = length - speed * eta * self.timing_factor
             _clear(task, lane_id, start - 10.0, length)
-            _spawn(task, (incoming, outgoing), "car", 0, start, speed)
+            _spawn(task, (incoming, outgoing), CAR_VTYPE, 0, start, speed)
             self.state = "running"
         elif self.state == "running" and task.s_m > self.junction.exit_s_m + 20.0:
             api.trafficlight.setProgram(self.junction.tls, "0")
@@ -262,7 +263,7 @@ class SlowTruckBend(Scenario):
         edge = route.edges[edge_index]
         lane = min(task.lane_index, route.n_lanes[edge] - 1)
         _clear(task, f"{edge}_{lane}", position - 15.0, position + 40.0)
-        _spawn(task, route.edges[edge_index:], "truck", lane, position, float(rng.uniform(6.0, 11.0)), free=False)
+        _spawn(task, route.edges[edge_index:], TRUCK_VTYPE, lane, position, float(rng.uniform(6.0, 11.0)), free=False)
 
 
 def _end_heading(edge: object) -> float:

@@ -6,10 +6,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from eadrl.envs.road.networks import CAR_VTYPE
 from eadrl.envs.road.task import RoadTask
 
 
-def add_car(task: RoadTask, vid: str, lane_id: str, position_m: float, speed_m_s: float, type_id: str = "car") -> None:
+def add_car(task: RoadTask, vid: str, lane_id: str, position_m: float, speed_m_s: float, type_id: str = CAR_VTYPE) -> None:
     """Insert a car driving a constant speed with SUMO's safety checks and lane changes off."""
     api = task.api
     edge = lane_id.rsplit("_", 1)[0]

@@ -1,0 +1,106 @@
+"""Settings of the road task (:class:`RoadConfig`): network and routes, traffic, the ego's limits, the reward.
+
+``eadrl config --world road`` prints them with their units and ranges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from eadrl.envs.common.config import EnvConfig, setting
+from eadrl.envs.road.networks import network_spec
+from eadrl.envs.road.scenarios import SCENARIO_NAMES
+from eadrl.envs.road.simulation import BACKENDS
+
+DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
+    "progress": 1.0,
+    "lane_keeping": 0.3,
+    "comfort": 0.1,
+    "jerk": 0.1,
+    "safety_margin": 0.5,
+    "crash": 50.0,
+}
+ACTION_MODES: tuple[str, ...] = ("continuous", "meta")
+#: who drives the ego: the policy through the bicycle model, or SUMO's own driver models
+EGO_DRIVERS: tuple[str, ...] = ("bicycle", "sumo")
+META_ACTIONS: tuple[str, ...] = ("keep", "left", "right", "faster", "slower")
+
+
+@dataclass(frozen=True)
+class RoadConfig(EnvConfig):
+    """Settings of the road task."""
+
+    network: str = setting("highway", "bundled network: highway, bends, intersection_tls, intersection_priority, test_road")
+    net_file: str = setting("", "a SUMO .net.xml to use instead of the bundled network (then route_file is needed too)")
+    route_file: str = setting("", "routes and flows (default: the bundled network's); the ego route is one of its routes")
+    route: str = setting("", "id of the ego's route in the route file (default: the bundled network's ego route)")
+    scenario: str = setting("none", f"traffic scenario: {', '.join(SCENARIO_NAMES)}")
+    action_mode: str = setting("continuous", "'continuous' (acceleration, steering) or 'meta' (keep/left/right/faster/slower)")
+    ego_driver: str = setting(
+        "bicycle", "'bicycle' (the policy drives the bicycle model) or 'sumo' (SUMO's own driver models; actions ignored)"
+    )
+    step_length_s: float = setting(0.1, "SUMO step, also the bicycle model's integration step", "s", 0.01, 1.0)
+    decision_interval_s: float = setting(0.1, "simulated time per action (a multiple of step_length_s)", "s", 0.01, 10.0)
+    duration_s: float = setting(120.0, "episode time limit (truncation)", "s", 1.0, 7200.0)
+    target_speed_m_s: float = setting(
+        30.0, "speed the progress reward asks for (capped by the lane's limit)", "m/s", 1.0, 40.0
+    )
+    traffic_scale: float = setting(1.0, "multiplier of the route file's traffic demand (SUMO --scale)", "1", 0.0, 5.0)
+    warmup_s: float = setting(200.0, "traffic time before the first warm state is saved", "s", 0.0, 7200.0)
+    n_warm_states: int = setting(4, "warm traffic states (20 s apart) episodes start from", "1", 1, 32)
+    start_jitter_s: float = setting(5.0, "largest seeded extra traffic time after loading a warm state", "s", 0.0, 60.0)
+    start_position_m: float = setting(30.0, "earliest ego start along the route's first edge", "m", 0.0, 1e4)
+    start_range_m: float = setting(150.0, "length of the stretch the ego start is drawn from", "m", 0.0, 1e4)
+    observation_range_m: float = setting(100.0, "neighbour look-ahead/behind; the gap of an empty slot", "m", 10.0, 500.0)
+    ttc_cap_s: float = setting(10.0, "time to collision reported when there is none or it is larger", "s", 1.0, 100.0)
+    junction_range_m: float = setting(200.0, "junction distance cap; signals farther away read as none", "m", 10.0, 2000.0)
+    curvature_preview_m: float = setting(50.0, "look-ahead of the 'curvature ahead' feature", "m", 0.0, 500.0)
+    arrival_margin_m: float = setting(10.0, "distance before the route's end that counts as arrival", "m", 0.0, 100.0)
+    safe_ttc_s: float = setting(3.0, "TTC under which the safety-margin penalty starts (SUMO SSM default)", "s", 0.1, 20.0)
+    safe_headway_s: float = setting(1.0, "time headway under which the safety-margin penalty starts", "s", 0.1, 10.0)
+    comfort_accel_m_s2: float = setting(2.0, "acceleration scale of the comfort penalty", "m/s^2", 0.1, 10.0)
+    comfort_jerk_m_s3: float = setting(5.0, "jerk scale of the jerk penalty", "m/s^3", 0.1, 100.0)
+    max_accel_m_s2: float = setting(3.0, "full-throttle acceleration", "m/s^2", 0.1, 10.0)
+    max_decel_m_s2: float = setting(8.0, "full-braking deceleration", "m/s^2", 0.1, 12.0)
+    max_steer_rad: float = setting(0.5, "mechanical steering limit (road wheels)", "rad", 0.01, 1.0)
+    max_steer_rate_rad_s: float = setting(0.8, "steering rate limit (road wheels)", "rad/s", 0.01, 10.0)
+    max_lateral_accel_m_s2: float = setting(7.85, "tyre limit of the lateral acceleration (0.8 g)", "m/s^2", 0.5, 15.0)
+    meta_speed_step_m_s: float = setting(5.0, "target-speed change of 'faster' / 'slower'", "m/s", 0.5, 20.0)
+    ssm_device: bool = setting(False, "equip the ego with SUMO's SSM device (live device.ssm.minTTC; slower)")
+    backend: str = setting("libsumo", f"SUMO interface: {', '.join(BACKENDS)} (traci is needed for sumo-gui)")
+    gui: bool = setting(False, "open sumo-gui (TraCI backend and a display needed; render_mode='human' sets it)")
+    sumo_warnings: bool = setting(False, "let SUMO print its warnings")
+    cache_dir: str = setting("", "where warm states are cached (default: $EADRL_CACHE_DIR or ~/.cache/eadrl/road)")
+    reward_weights: dict[str, float] = setting(DEFAULT_REWARD_WEIGHTS, "weight per named reward term")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"RoadConfig.action_mode: expected one of {ACTION_MODES}, got {self.action_mode!r}")
+        if self.ego_driver not in EGO_DRIVERS:
+            raise ValueError(f"RoadConfig.ego_driver: expected one of {EGO_DRIVERS}, got {self.ego_driver!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"RoadConfig.backend: expected one of {BACKENDS}, got {self.backend!r}")
+        if self.scenario not in SCENARIO_NAMES:
+            raise ValueError(
+                f"RoadConfig.scenario: unknown scenario {self.scenario!r}; scenarios: {', '.join(SCENARIO_NAMES)}"
+            )
+        substeps = self.decision_interval_s / self.step_length_s
+        if abs(substeps - round(substeps)) > 1e-9:
+            raise ValueError(
+                f"RoadConfig: decision_interval_s ({self.decision_interval_s}) must be a multiple of step_length_s "
+                f"({self.step_length_s})"
+            )
+        if self.net_file and not self.route_file:
+            raise ValueError("RoadConfig: a custom net_file needs a route_file (with the ego route and the traffic)")
+        if not self.net_file:
+            network_spec(self.network)  # validates the name
+
+    def files(self) -> tuple[Path, Path, str]:
+        """The net file, route file and ego route id this config names (not yet checked)."""
+        if self.net_file:
+            return Path(self.net_file), Path(self.route_file), self.route
+        spec = network_spec(self.network)
+        route_file = Path(self.route_file) if self.route_file else spec.net_file.with_name(spec.route_file)
+        return spec.net_file, route_file, self.route or spec.default_route
