@@ -24,8 +24,9 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.crash import centre_from_front
-from eadrl.envs.road.route import STEP_M, RouteGeometry, load_net
-from eadrl.envs.road.task import EGO_ID, NEIGHBOUR_SLOTS, NO_NEIGHBOUR, SIGNAL_RED, SIGNAL_YELLOW, Neighbour, RoadTask
+from eadrl.envs.road.route import curve_speed_m_s, load_net
+from eadrl.envs.road.sensing import EGO_ID, NEIGHBOUR_SLOTS, NO_NEIGHBOUR, SIGNAL_RED, SIGNAL_YELLOW, Neighbour
+from eadrl.envs.road.task import RoadTask
 from eadrl.evaluation.policy import Policy
 
 #: index of each neighbour slot in ``RoadTask.neighbours``
@@ -155,21 +156,6 @@ def mobil_incentive(
         return -math.inf
     others = new_follower_after_m_s2 - new_follower_now_m_s2 + old_follower_after_m_s2 - old_follower_now_m_s2
     return ego_after_m_s2 - ego_now_m_s2 + params.politeness * others
-
-
-def curve_speed_m_s(route: RouteGeometry, s_m: float, lateral_accel_m_s2: float, decel_m_s2: float, reach_m: float) -> float:
-    """Highest speed at arc length ``s_m`` from which a car braking at ``decel_m_s2`` takes every bend within ``reach_m``
-    ahead at no more than ``lateral_accel_m_s2``: ``min_j sqrt(a_lat / |kappa_j| + 2 b d_j)`` over the route's samples
-    ``j`` at distances ``d_j`` in [0, reach] (``inf`` on a straight) [m/s]."""
-    first = min(max(int(s_m / STEP_M), 0), len(route.s_m) - 1)
-    last = min(int((s_m + reach_m) / STEP_M) + 1, len(route.s_m) - 1)
-    curvature = np.abs(route.curvature_1_m[first : last + 1])
-    if not curvature.any():
-        return math.inf
-    ahead = np.maximum(route.s_m[first : last + 1] - s_m, 0.0)
-    with np.errstate(divide="ignore"):
-        squared = lateral_accel_m_s2 / curvature + 2.0 * decel_m_s2 * ahead
-    return float(math.sqrt(squared.min()))
 
 
 def route_lanes(task: RoadTask) -> dict[str, frozenset[int]]:

@@ -16,14 +16,15 @@ from eadrl.baselines.road import (
     IdmParams,
     MobilParams,
     SumoDriver,
-    curve_speed_m_s,
     idm_acceleration,
     mobil_incentive,
     route_lanes,
 )
 from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.envs import RoadEnv, RoadHighwayEnv, RoadIntersectionEnv
-from eadrl.envs.road.task import SIGNAL_RED, RoadTask
+from eadrl.envs.road.route import curve_speed_m_s
+from eadrl.envs.road.sensing import SIGNAL_RED
+from eadrl.envs.road.task import RoadTask
 from eadrl.evaluation.policy import Policy
 from tests.envs.road.helpers import add_car
 

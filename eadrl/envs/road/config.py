@@ -13,13 +13,18 @@ from eadrl.envs.road.networks import network_spec
 from eadrl.envs.road.scenarios import SCENARIO_NAMES
 from eadrl.envs.road.simulation import BACKENDS
 
+#: weight per reward term (the terms: :mod:`eadrl.envs.road.task`): the whole route is worth 100 and an arrival 20
+#: more; a crash or leaving the road costs 200, more than any episode can earn, so a crash at the route's end still
+#: ranks far below a slow arrival; the per-step penalties are small enough that careful driving loses a few points
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
-    "progress": 1.0,
-    "lane_keeping": 0.3,
-    "comfort": 0.1,
-    "jerk": 0.1,
-    "safety_margin": 0.5,
-    "crash": 50.0,
+    "progress": 100.0,
+    "speed": 0.1,
+    "lane_keeping": 0.05,
+    "comfort": 0.02,
+    "jerk": 0.02,
+    "safety_margin": 0.2,
+    "arrival": 20.0,
+    "crash": 200.0,
 }
 ACTION_MODES: tuple[str, ...] = ("continuous", "meta")
 #: who drives the ego: the policy through the bicycle model, or SUMO's own driver models

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import bisect
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from shapely.geometry import LineString
 
 #: spacing of the resampled reference line [m]
 STEP_M = 1.0
@@ -113,11 +115,15 @@ def _is_junction(node: Any) -> bool:
 
 
 class RouteGeometry:
-    """Reference line of a route of a network.
+    """Reference line of a route of a network, and which lanes of it go on along the route.
 
-    The line follows one lane per edge: the middle lane of the first edge, then on every edge the lane whose
-    connection to the next route edge is closest to the lane the previous connection led to (so it turns from a
-    turning lane), joined through the junctions' internal lanes.
+    The line follows one chain of lanes joined by connections wherever the network has one: the lane chain is chosen
+    backwards from the route's end (the fewest lane changes, then the lanes nearest the middle), so the line turns
+    from a turning lane and enters the next edge on the lane the connection leads to. Where no chain without a lane
+    change exists (the connection arrives on a lane the next turn does not leave from), the line changes lanes
+    smoothly over the first :data:`LANE_CHANGE_FRACTION` of that edge. The line is continuous, so the lateral
+    distance from it (:meth:`project`) is continuous through junctions; :attr:`lane_position_list` says which lane
+    (a fractional lane index of the edge at that arc length) the line is on.
 
     :param net_file: the ``.net.xml``
     :param edges: the route's edge ids in driving order
@@ -132,28 +138,28 @@ class RouteGeometry:
         missing = [e for e in self.edges if not net.hasEdge(e)]
         if missing:
             raise ValueError(f"route edges {missing} are not in the network {net_file}")
+        net_edges = [net.getEdge(e) for e in self.edges]
+        self.n_lanes = {e.getID(): e.getLaneNumber() for e in net_edges}
+        connections = []  # per junction k: the connections from route edge k to route edge k + 1
+        for edge, following in itertools.pairwise(net_edges):
+            found = edge.getOutgoing().get(following, [])
+            if not found:
+                raise ValueError(f"route edges {edge.getID()!r} and {following.getID()!r} are not connected in {net_file}")
+            connections.append(found)
+        chosen = _lane_chain(net_edges, connections)
         line = _Polyline()
         starts: list[float] = []
         ends: list[float] = []
-        junction_parts: list[tuple[Any, dict[int, int], str]] = []
-        first = net.getEdge(self.edges[0])
-        wanted = first.getLaneNumber() // 2  # the middle lane, then the lanes the connections lead to
-        self.n_lanes = {e: net.getEdge(e).getLaneNumber() for e in self.edges}
-        #: the lane of each route edge the reference line follows (turns: the lane its connection leaves from)
+        lane_marks: list[tuple[float, float]] = []  # (arc length, fractional lane index of the line) knots
+        #: the lane of each route edge the reference line ends on (turns: the lane its connection leaves from)
         self.reference_lane: dict[str, int] = {}
-        for k, edge_id in enumerate(self.edges):
-            edge = net.getEdge(edge_id)
-            connection = None
-            if k + 1 < len(self.edges):
-                following = net.getEdge(self.edges[k + 1])
-                connections = edge.getOutgoing().get(following, [])
-                if not connections:
-                    raise ValueError(f"route edges {edge_id!r} and {following.getID()!r} are not connected in {net_file}")
-                connection = min(connections, key=lambda c: abs(c.getFromLane().getIndex() - wanted))
-                wanted = connection.getFromLane().getIndex()
-            lane = edge.getLane(min(wanted, edge.getLaneNumber() - 1))
-            self.reference_lane[edge_id] = lane.getIndex()
-            starts.append(line.extend(lane.getShape()))
+        entry = chosen[0].getFromLane().getIndex() if chosen else net_edges[0].getLaneNumber() // 2
+        for k, edge in enumerate(net_edges):
+            connection = chosen[k] if k < len(chosen) else None
+            leave = connection.getFromLane().getIndex() if connection is not None else entry
+            self.reference_lane[edge.getID()] = leave
+            start_s = _extend_edge(line, edge, entry, leave, lane_marks)
+            starts.append(start_s)
             ends.append(line.length_m)
             if connection is None:
                 break
@@ -163,9 +169,23 @@ class RouteGeometry:
                 line.extend(internal.getShape())
                 outgoing = internal.getOutgoing()
                 via = outgoing[0].getViaLaneID() if outgoing else ""
-            links = {c.getFromLane().getIndex(): c.getTLLinkIndex() for c in connections if c.getTLLinkIndex() >= 0}
-            junction_parts.append((edge.getToNode(), links, connection.getTLSID() or ""))
-            wanted = connection.getToLane().getIndex()
+            entry = connection.getToLane().getIndex()
+        self._junction_parts = [
+            (
+                edge.getToNode(),
+                {c.getFromLane().getIndex(): c.getTLLinkIndex() for c in found if c.getTLLinkIndex() >= 0},
+                chosen[k].getTLSID() or "",
+            )
+            for k, (edge, found) in enumerate(zip(net_edges, connections, strict=False))
+        ]
+        self._build_samples(line, starts, ends, lane_marks)
+        self.lane_width_m = {e.getID(): float(e.getLane(0).getWidth()) for e in net_edges}
+        self._build_continuation(net_edges, connections)
+
+    def _build_samples(
+        self, line: _Polyline, starts: list[float], ends: list[float], lane_marks: list[tuple[float, float]]
+    ) -> None:
+        """Resample the line every :data:`STEP_M`: position, heading, curvature and lane position per sample."""
         xy = np.asarray(line.points, dtype=np.float64)
         delta = np.diff(xy, axis=0)
         segment = np.hypot(delta[:, 0], delta[:, 1])
@@ -187,19 +207,68 @@ class RouteGeometry:
         raw = segment_heading[0] + ramp @ turn
         self.heading_rad = np.convolve(np.pad(raw, half, mode="edge"), kernel, mode="valid")
         self.curvature_1_m = np.gradient(self.heading_rad, self.s_m)
+        marks = np.array(lane_marks)
+        #: fractional lane index (of the edge at that arc length) the line is on, per sample; across a junction it
+        #: goes linearly from the lane it leaves to the lane it enters
+        self.lane_position = np.interp(self.s_m, marks[:, 0], marks[:, 1])
         # Python lists for the per-step scalar look-ups (several times faster than indexing numpy arrays).
         self._s, self._x, self._y = self.s_m.tolist(), self.x_m.tolist(), self.y_m.tolist()
         self._heading = self.heading_rad.tolist()
         self.heading_list: list[float] = self._heading
         self.curvature_list: list[float] = self.curvature_1_m.tolist()
+        self.lane_position_list: list[float] = self.lane_position.tolist()
         self.edge_start_s_m = np.array(starts)
         self.edge_end_s_m = np.array(ends)
         self.junctions: tuple[Junction, ...] = tuple(
             Junction(node.getID(), self.edges[k], self.edges[k + 1], ends[k], starts[k + 1], tls, links)
-            for k, (node, links, tls) in enumerate(junction_parts)
+            for k, (node, links, tls) in enumerate(self._junction_parts)
             if _is_junction(node)
         )
         self._junction_exit = [j.exit_s_m for j in self.junctions]
+
+    def _build_continuation(self, net_edges: list[Any], connections: list[list[Any]]) -> None:
+        """Per route edge and lane: the arc length up to which the route can be driven from it without a lane change
+        (SUMO's "best lanes": following its connections onto the next route edges)."""
+        last = len(net_edges) - 1
+        #: per junction k: lane of route edge k -> the lane of edge k + 1 its connection leads to
+        self.lane_links: list[dict[int, int]] = [
+            {c.getFromLane().getIndex(): c.getToLane().getIndex() for c in reversed(found)} for found in connections
+        ]
+        #: route edge index -> per lane index: arc length where driving on in that lane leaves the route [m]
+        self.usable_end_s_m: list[list[float]] = [[]] * len(net_edges)
+        self.usable_end_s_m[last] = [self.length_m] * net_edges[last].getLaneNumber()
+        for k in range(last - 1, -1, -1):
+            ends = [float(self.edge_end_s_m[k])] * net_edges[k].getLaneNumber()
+            for c in connections[k]:
+                lane = c.getFromLane().getIndex()
+                ends[lane] = max(ends[lane], self.usable_end_s_m[k + 1][c.getToLane().getIndex()])
+            self.usable_end_s_m[k] = ends
+
+    def lane_guidance(self, edge_index: int, lane: int, s_m: float) -> tuple[int, float]:
+        """Lane changes needed to stay on the route, and the distance left to make them.
+
+        :param edge_index: the route edge at the ego's arc length (:meth:`locate`)
+        :param lane: the ego's lane index on that edge
+        :return: (signed lane changes to the nearest lane of the edge that goes on farthest along the route, positive
+            to the left; distance [m] from ``s_m`` to where the ego's lane leaves the route, 0 if it already has)
+        """
+        ends = self.usable_end_s_m[edge_index]
+        lane = min(max(lane, 0), len(ends) - 1)
+        best = max(ends)
+        change = min((j - lane for j, end in enumerate(ends) if end >= best - 1e-6), key=abs)
+        return change, max(ends[lane] - s_m, 0.0)
+
+    def next_lane(self, edge_index: int, lane: int) -> int:
+        """The lane of route edge ``edge_index + 1`` reached from ``lane`` of edge ``edge_index`` (from the nearest lane
+        with a connection when ``lane`` has none)."""
+        links = self.lane_links[edge_index]
+        return links[min(links, key=lambda j: (abs(j - lane), j))]
+
+    def lane_of(self, s_m: float, lateral_m: float) -> float:
+        """Fractional lane index of a point at arc length ``s_m`` and lateral distance ``lateral_m`` from the line (on
+        the route edge of :meth:`locate`; inside a junction, lanes are counted as on the edge it leads to)."""
+        k = self.locate(s_m)[0]
+        return self.at(self.lane_position_list, s_m) + lateral_m / self.lane_width_m[self.edges[k]]
 
     def project(self, x_m: float, y_m: float, hint: int = -1) -> tuple[float, float, int]:
         """Arc length and signed lateral distance (positive to the left) of a point.
@@ -265,3 +334,75 @@ class _Polyline:
             start = self.length_m if start is None else start
             self.points.append((float(x), float(y)))
         return self.length_m if start is None else start
+
+
+#: part of an edge (from its start) over which the reference line changes lanes where the lane chain needs it
+LANE_CHANGE_FRACTION = 0.6
+
+
+def _lane_chain(edges: list[Any], connections: list[list[Any]]) -> list[Any]:
+    """The connection used at each junction of the route: fewest lane changes along the route, then nearest the
+    middle lanes (dynamic programming backwards from the last edge)."""
+    if not connections:
+        return []
+    last = edges[-1].getLaneNumber()
+    # cost[j]: lane changes (plus a small pull to the middle) from entering edge k on lane j to the route's end
+    cost = [1e-3 * abs(j - (last - 1) / 2.0) for j in range(last)]
+    choice: list[dict[int, Any]] = []
+    for k in range(len(connections) - 1, -1, -1):
+        n = edges[k].getLaneNumber()
+        best_leave: dict[int, tuple[float, Any]] = {}
+        for c in connections[k]:
+            value = cost[c.getToLane().getIndex()]
+            lane = c.getFromLane().getIndex()
+            if lane not in best_leave or value < best_leave[lane][0]:
+                best_leave[lane] = (value, c)
+        # entering edge k on lane j and leaving it from lane i costs |i - j| lane changes
+        cost = [min(v + abs(i - j) for i, (v, _) in best_leave.items()) + 1e-3 * abs(j - (n - 1) / 2.0) for j in range(n)]
+        choice.append({j: min(best_leave.items(), key=lambda item: item[1][0] + abs(item[0] - j))[1][1] for j in range(n)})
+    choice.reverse()
+    chain = []
+    lane = min(range(edges[0].getLaneNumber()), key=cost.__getitem__)
+    for k in range(len(connections)):
+        connection = choice[k][lane]
+        chain.append(connection)
+        lane = connection.getToLane().getIndex()
+    return chain
+
+
+def _extend_edge(line: _Polyline, edge: Any, entry: int, leave: int, lane_marks: list[tuple[float, float]]) -> float:
+    """Append an edge to the line, along lane ``entry`` changing smoothly to lane ``leave`` (smoothstep over the first
+    :data:`LANE_CHANGE_FRACTION` of the edge); record the lane position knots; return the edge's start arc length."""
+    if entry == leave:
+        start = line.extend(edge.getLane(leave).getShape())
+        lane_marks += [(start, float(leave)), (line.length_m, float(leave))]
+        return start
+    a = LineString(edge.getLane(entry).getShape())
+    b = LineString(edge.getLane(leave).getShape())
+    n = max(int(max(a.length, b.length) / STEP_M), 2)
+    fraction = np.linspace(0.0, 1.0, n + 1)
+    blend = np.clip(fraction / LANE_CHANGE_FRACTION, 0.0, 1.0)
+    weight = blend * blend * (3.0 - 2.0 * blend)
+    shape = []
+    for f, w in zip(fraction, weight, strict=True):
+        pa, pb = a.interpolate(f, normalized=True), b.interpolate(f, normalized=True)
+        shape.append(((1.0 - w) * pa.x + w * pb.x, (1.0 - w) * pa.y + w * pb.y))
+    start = line.extend(shape)
+    length = line.length_m - start
+    lane_marks += [(start + length * f, entry + (leave - entry) * w) for f, w in zip(fraction, weight, strict=True)]
+    return start
+
+
+def curve_speed_m_s(route: RouteGeometry, s_m: float, lateral_accel_m_s2: float, decel_m_s2: float, reach_m: float) -> float:
+    """Highest speed at arc length ``s_m`` from which a car braking at ``decel_m_s2`` takes every bend within ``reach_m``
+    ahead at no more than ``lateral_accel_m_s2``: ``min_j sqrt(a_lat / |kappa_j| + 2 b d_j)`` over the route's samples
+    ``j`` at distances ``d_j`` in [0, reach] (``inf`` on a straight) [m/s]."""
+    first = min(max(int(s_m / STEP_M), 0), len(route.s_m) - 1)
+    last = min(int((s_m + reach_m) / STEP_M) + 1, len(route.s_m) - 1)
+    curvature = np.abs(route.curvature_1_m[first : last + 1])
+    if not curvature.any():
+        return math.inf
+    ahead = np.maximum(route.s_m[first : last + 1] - s_m, 0.0)
+    with np.errstate(divide="ignore"):
+        squared = lateral_accel_m_s2 / curvature + 2.0 * decel_m_s2 * ahead
+    return float(math.sqrt(squared.min()))

@@ -12,15 +12,27 @@ slower per call), has no such limit, and is what ``render_mode="human"`` uses to
 from __future__ import annotations
 
 import atexit
+import hashlib
+import importlib.metadata
 import itertools
 import os
 import weakref
+from collections.abc import Sequence
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 from eadrl.envs.road.networks import sumo_binary, sumo_home
 
 BACKENDS: tuple[str, ...] = ("libsumo", "traci")
+#: SUMO options of every run (road.md sec. 7): collisions only on contact, kept in the simulation (``warn``) so the
+#: task sees them, also on junctions; no teleporting of stuck vehicles; vehicles that cannot enter within 10 s dropped
+SUMO_OPTIONS: tuple[str, ...] = tuple(
+    "--collision.action warn --collision.mingap-factor 0 --collision.check-junctions true --time-to-teleport -1 "
+    "--max-depart-delay 10 --no-step-log true --duration-log.disable true".split()
+)
+#: simulated time between two saved warm states [s]
+WARM_STATE_SPACING_S = 20.0
 
 _owner: weakref.ref[SumoSession] | None = None
 _owner_pid = -1
@@ -144,6 +156,55 @@ class SumoSession:
                 self.api.close()
             except Exception:
                 pass
+
+
+def sumo_version() -> str:
+    """Version of the installed ``eclipse-sumo`` wheel (part of the warm-state cache key)."""
+    try:
+        return importlib.metadata.version("eclipse-sumo")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def cache_root(configured: str) -> Path:
+    """Folder of the warm-state cache: ``configured``, else ``$EADRL_CACHE_DIR/road``, else ``~/.cache/eadrl/road``."""
+    if configured:
+        return Path(configured)
+    if os.environ.get("EADRL_CACHE_DIR"):
+        return Path(os.environ["EADRL_CACHE_DIR"]) / "road"
+    return Path.home() / ".cache" / "eadrl" / "road"
+
+
+def warm_state_paths(files: Sequence[Path], settings: tuple[Any, ...], cache_dir: str, n_states: int) -> list[Path]:
+    """Cache paths of ``n_states`` warm states, keyed by the files' bytes, SUMO's version and ``settings``."""
+    key = hashlib.sha256()
+    for file in files:
+        key.update(Path(file).read_bytes())
+    key.update(repr((sumo_version(), *settings)).encode())
+    directory = cache_root(cache_dir) / key.hexdigest()[:20]
+    return [directory / f"warm_{k}.xml.gz" for k in range(n_states)]
+
+
+def save_warm_states(session: SumoSession, args: list[str], paths: Sequence[Path], first_s: float) -> int:
+    """Run SUMO from ``args`` and save a state at ``first_s`` and every :data:`WARM_STATE_SPACING_S` after into
+    ``paths`` (atomically: parallel workers may build the same states).
+
+    :return: the number of vehicles running when the first state was saved
+    """
+    paths[0].parent.mkdir(parents=True, exist_ok=True)
+    session.load(args)
+    api = session.api
+    running = 0
+    for k, path in enumerate(paths):
+        until = first_s + WARM_STATE_SPACING_S * k
+        while api.simulation.getTime() < until - 1e-9:
+            api.simulationStep()
+        if k == 0:
+            running = api.vehicle.getIDCount()
+        partial = path.with_name(f"{path.name}.{os.getpid()}.tmp.xml.gz")
+        api.simulation.saveState(str(partial))
+        os.replace(partial, path)
+    return running
 
 
 @atexit.register

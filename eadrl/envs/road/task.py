@@ -3,26 +3,42 @@
 SUMO (libsumo, headless) simulates the traffic; the ego is a kinematic bicycle model
 (:mod:`eadrl.envs.road.bicycle`) integrated here and pushed into SUMO every step with ``moveToXY`` (exact pose,
 off-road included), so SUMO's drivers react to it and SUMO detects its collisions. SUMO's own safety checks and
-lane changing are off for the ego (speed mode 32, lane-change mode 0).
+lane changing are off for the ego (speed mode 32, lane-change mode 0). SUMO's drivers see a car in one lane only
+(no sublane model): an ego straddling a lane line is invisible to the traffic of the other lane, which may drive
+into it (the task still detects that contact from the footprints).
 
 With ``ego_driver="sumo"`` SUMO's own driver models (Krauss car following, LC2013 lane changing, default speed and
 lane-change modes) drive the ego on its route instead and the actions are ignored: after every SUMO step the
 bicycle's state is read back from SUMO (pose, speed, acceleration and yaw rate from the changes, the road-wheel
 angle of a kinematic bicycle turning at that yaw rate), so observations, traces, metrics and crash detection are
-the same as for a policy. SUMO's lane changes are instantaneous (no sublane model): the lateral offset jumps by a
-lane width in one step. An ego that leaves the simulation at its route's end has arrived.
+the same as for a policy. An ego that leaves the simulation at its route's end has arrived.
 
 Action (``action_mode="continuous"``): ``a[0]`` in [-1, 1] is the acceleration command as a fraction of full
 throttle (``a > 0``, up to ``max_accel_m_s2``) or full braking (``a < 0``, up to ``max_decel_m_s2``); ``a[1]`` the
 steering command as a fraction of the steering limit at the current speed (positive to the left; the limit is the
 smaller of the mechanical stop and the tyres' lateral-acceleration limit). ``action_mode="meta"``: one of keep,
 left, right, faster, slower (highway-env's ``DiscreteMetaAction``), carried out by a lane-centring and
-speed-holding controller through the same bicycle model.
+speed-holding controller through the same bicycle model; it follows the route by itself (it changes towards the
+lanes the route goes on from, :attr:`~eadrl.envs.road.sensing.Perception.route_lane_change`) and slows for the
+bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed_m_s`).
 
-Episodes start from warm traffic: on first use the task runs the traffic for ``warmup_s`` and saves
-``n_warm_states`` SUMO states (cached on disk, keyed by the files and settings); every reset reloads one of them
-in place with ``simulation.load`` and a seed drawn from the env's generator (bit-reproducible per seed), runs a
-seeded few seconds of traffic, and inserts the ego on the route's first edge with room around it.
+Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
+centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
+six neighbours along the lanes, the nearest cars by distance in the ego's frame (crossing and oncoming traffic
+included) and the TTC of the nearest crossing, oncoming and following conflicts (:mod:`eadrl.envs.road.sensing`).
+
+Reward (per decision, weighted by ``reward_weights``): ``progress`` the share of the route driven (the whole route
+sums to 1), ``speed`` minus the squared relative deviation of the speed along the route from the target (the
+lower of ``target_speed_m_s``, the speed limit and the advisory speed), ``lane_keeping``, ``comfort``, ``jerk``,
+``safety_margin`` (TTC of every conflict kind and the headway), ``arrival`` 1 on arrival, ``crash`` -1 on a crash
+or leaving the road. With the default weights an arrival is worth about 120, a crash costs 200 whatever was
+driven before it, and the per-step penalties of careful driving stay a few points per episode, so returns rank
+drivers as a driver would: safe arrivals first, slow or stopped driving lower, any crash far below.
+
+Episodes start from warm traffic: on first use the task runs the traffic for ``warmup_s`` from ``begin_s`` and
+saves ``n_warm_states`` SUMO states (cached on disk, keyed by the files and settings); every reset reloads one of
+them in place with ``simulation.load`` and a seed drawn from the env's generator (bit-reproducible per seed), runs
+a seeded few seconds of traffic, and inserts the ego on the route's first edge with room around it.
 
 Termination: ``crash`` (SUMO reports a collision of the ego, or the footprints overlap), ``off_road``,
 ``arrived`` (within ``arrival_margin_m`` of the route's end), ``timeout`` (``duration_s``, a truncation).
@@ -30,14 +46,12 @@ Termination: ``crash`` (SUMO reports a collision of the ego, or the footprints o
 
 from __future__ import annotations
 
-import hashlib
-import importlib.metadata
 import math
-import operator
 import os
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 import traci.constants as tc
@@ -45,62 +59,37 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.features import BehaviourPartition, Feature, FeatureBins, ObservationLayout
-from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
-from eadrl.envs.road.crash import OFF_ROAD, centre_from_front, classify_crash
+from eadrl.envs.road.crash import OFF_ROAD
 from eadrl.envs.road.networks import EGO_VTYPE, VTYPE_FILE, check_sumo_file, read_routes
 from eadrl.envs.road.route import LaneInfo, RouteGeometry, lane_table
 from eadrl.envs.road.scenarios import Scenario, scenario_choices
-from eadrl.envs.road.simulation import SumoSession, sumo_errors
+from eadrl.envs.road.sensing import (
+    EGO_ID,
+    NEIGHBOUR_SLOTS,
+    SENSING_RANGE_M,
+    SUBSCRIBED,
+    Neighbour,
+    Perception,
+    Sensor,
+)
+from eadrl.envs.road.simulation import SUMO_OPTIONS, SumoSession, save_warm_states, sumo_errors, warm_state_paths
 
-#: neighbour slots of the observation: (name, getNeighbors mode or None for the ego lane, leader?)
-NEIGHBOUR_SLOTS: tuple[tuple[str, int | None, bool], ...] = (
-    ("left_lead", 2, True),
-    ("lead", None, True),
-    ("right_lead", 3, True),
-    ("left_follow", 0, False),
-    ("follow", None, False),
-    ("right_follow", 1, False),
-)
-#: signal state codes of the observation
-SIGNAL_NONE, SIGNAL_GREEN, SIGNAL_YELLOW, SIGNAL_RED = 0.0, 1.0, 2.0, 3.0
-_SIGNAL_CODE = {
-    "G": SIGNAL_GREEN,
-    "g": SIGNAL_GREEN,
-    "y": SIGNAL_YELLOW,
-    "Y": SIGNAL_YELLOW,
-    "r": SIGNAL_RED,
-    "R": SIGNAL_RED,
-    "u": SIGNAL_RED,
-}
-EGO_ID = "ego"
 EGO_ROUTE_ID = "eadrl_ego_route"
-#: SUMO options of every run (road.md sec. 7): collisions only on contact, kept in the simulation (``warn``) so the
-#: task sees them, also on junctions; no teleporting of stuck vehicles; vehicles that cannot enter within 10 s dropped
-SUMO_OPTIONS: tuple[str, ...] = tuple(
-    "--collision.action warn --collision.mingap-factor 0 --collision.check-junctions true --time-to-teleport -1 "
-    "--max-depart-delay 10 --no-step-log true --duration-log.disable true".split()
-)
-#: context-subscription radius around the ego: footprint overlap and the nearest car [m]
-SENSING_RANGE_M = 50.0
+#: nearest cars of the observation
+N_NEARBY = 6
 #: gains of the meta-action controller: lateral PD on the target-lane offset (natural frequency 0.8 rad/s, damping
 #: 0.9: a 3.5 m lane change in about 4 s) and a proportional speed loop (time constant 1.5 s); our choice
 META_LATERAL_OMEGA_RAD_S, META_LATERAL_DAMPING, META_SPEED_GAIN_1_S, META_LATERAL_ACCEL_M_S2 = 0.8, 0.9, 1.0 / 1.5, 3.0
-
-
-class Neighbour(NamedTuple):
-    """One neighbour slot after sensing (``vehicle`` empty when the slot is free)."""
-
-    vehicle: str
-    gap_m: float  # bumper to bumper
-    relative_speed_m_s: float  # neighbour minus ego
-    ttc_s: float  # inf when the gap does not close
-
-
-NO_NEIGHBOUR = Neighbour("", math.inf, 0.0, math.inf)
-_by_distance = operator.itemgetter(1)
+#: the meta controller changes towards the route's lanes once the lane it is in leaves the route within this
+#: distance, or within this time at its speed (our choice: a lane change takes about 4 s) [m], [s]
+ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S = 150.0, 10.0
+#: the meta controller starts a lane change only when within this distance of its target lane's centre [m]
+SETTLED_OFFSET_M = 0.6
+#: distance cap of the route-guidance feature [m]
+GUIDANCE_RANGE_M = 500.0
 
 
 class RoadTask(NavigationTask):
@@ -139,6 +128,8 @@ class RoadTask(NavigationTask):
             max_lateral_accel_m_s2=cfg.max_lateral_accel_m_s2,
         )
         self.bicycle = KinematicBicycle(self.params)
+        self.sensor = Sensor(self.route, self.lanes, self.params, cfg)
+        self.perception = Perception()
         self.substeps = round(cfg.decision_interval_s / cfg.step_length_s)
         #: SUMO's driver models drive the ego (``ego_driver="sumo"``)
         self.sumo_drives = cfg.ego_driver == "sumo"
@@ -158,6 +149,57 @@ class RoadTask(NavigationTask):
         self.time_s = 0.0
         self._warm_paths: dict[float, list[Path]] = {}  # traffic scale -> warm state files
 
+    # ------------------------------------------------------------------ the perception, by name
+    @property
+    def s_m(self) -> float:
+        """Arc length of the ego's front bumper along the route [m]."""
+        return self.perception.s_m
+
+    @property
+    def speed_m_s(self) -> float:
+        return self.perception.speed_m_s
+
+    @property
+    def lane_id(self) -> str:
+        """SUMO's lane of the ego ("" off the network)."""
+        return self.perception.lane_id
+
+    @property
+    def lane_index(self) -> int:
+        """Route-frame lane of the ego on the route edge at its arc length (0 = rightmost)."""
+        return self.perception.lane_index
+
+    @property
+    def lane_width_m(self) -> float:
+        return self.perception.lane_width_m
+
+    @property
+    def lateral_offset_m(self) -> float:
+        """Front bumper left of its route-frame lane's centre [m]."""
+        return self.perception.lateral_offset_m
+
+    @property
+    def route_lateral_m(self) -> float:
+        """Front bumper left of the route's reference line [m]."""
+        return self.perception.route_lateral_m
+
+    @property
+    def speed_limit_m_s(self) -> float:
+        return self.perception.speed_limit_m_s
+
+    @property
+    def neighbours(self) -> list[Neighbour]:
+        """The neighbours along the lanes, in the order of :data:`~eadrl.envs.road.sensing.NEIGHBOUR_SLOTS`."""
+        return self.perception.neighbours
+
+    @property
+    def signal_state(self) -> float:
+        return self.perception.signal_state
+
+    @property
+    def junction_distance_m(self) -> float:
+        return self.perception.junction_distance_m
+
     # ------------------------------------------------------------------ declaration
     def _build_layout(self) -> ObservationLayout:
         cfg, p = self.config, self.params
@@ -168,14 +210,23 @@ class RoadTask(NavigationTask):
             Feature("steering_rad", "rad", -p.max_steer_rad, p.max_steer_rad, "road-wheel angle, positive left"),
             Feature("yaw_rate_rad_s", "rad/s", -1.0, 1.0, "yaw rate, positive counter-clockwise"),
             Feature(
-                "lateral_offset_m", "m", -2.5, 2.5, "offset of the front-bumper centre from the lane centre, positive left"
+                "lateral_offset_m",
+                "m",
+                -2.5,
+                2.5,
+                "front-bumper centre left of the centre of its lane, in the route's frame (continuous through junctions)",
             ),
             Feature("heading_error_rad", "rad", -0.5, 0.5, "heading minus the route's direction, positive left"),
             Feature("curvature_1_m", "1/m", -0.02, 0.02, "route curvature at the ego, positive for a left bend"),
             Feature("curvature_ahead_1_m", "1/m", -0.02, 0.02, f"route curvature {cfg.curvature_preview_m:g} m ahead"),
             Feature("speed_limit_m_s", "m/s", 0.0, p.max_speed_m_s, "speed limit of the ego's lane"),
+            Feature("advisory_speed_m_s", "m/s", 0.0, p.max_speed_m_s, "highest speed for the bends and turns ahead"),
             Feature("lanes_left", "1", 0.0, 3.0, "lanes of the same direction to the left"),
             Feature("lanes_right", "1", 0.0, 3.0, "lanes of the same direction to the right"),
+            Feature("route_lane_change", "1", -3.0, 3.0, "lane changes needed to stay on the route, positive left"),
+            Feature(
+                "route_lane_distance_m", "m", 0.0, GUIDANCE_RANGE_M, "distance left before the ego's lane leaves the route"
+            ),
             Feature(
                 "junction_distance_m", "m", 0.0, cfg.junction_range_m, "distance to the next junction's stop line (0 inside)"
             ),
@@ -193,6 +244,19 @@ class RoadTask(NavigationTask):
                 Feature(f"{slot}_relative_speed_m_s", "m/s", -20.0, 20.0, "its speed minus the ego's"),
                 Feature(f"{slot}_ttc_s", "s", 0.0, cap, "time to collision if the gap closes (cap if it does not)"),
             ]
+        for k in range(N_NEARBY):
+            features += [
+                Feature(f"near{k}_present", "1", 0.0, 1.0, f"1 if there is a {k + 1}. nearest car within the sensing range"),
+                Feature(f"near{k}_x_m", "m", -SENSING_RANGE_M, SENSING_RANGE_M, "its centre ahead of the ego's centre"),
+                Feature(f"near{k}_y_m", "m", -SENSING_RANGE_M, SENSING_RANGE_M, "its centre left of the ego's centre"),
+                Feature(f"near{k}_heading_rad", "rad", -math.pi, math.pi, "its heading minus the ego's"),
+                Feature(f"near{k}_speed_m_s", "m/s", 0.0, p.max_speed_m_s, "its speed"),
+                Feature(f"near{k}_length_m", "m", 0.0, 20.0, "its length"),
+            ]
+        for kind in ("crossing", "oncoming", "follow"):
+            features.append(
+                Feature(f"{kind}_conflict_ttc_s", "s", 0.0, cap, f"least time to collision with {kind} traffic (cap: none)")
+            )
         return ObservationLayout(features)
 
     def _build_partition(self) -> BehaviourPartition:
@@ -241,7 +305,7 @@ class RoadTask(NavigationTask):
                 "--device.ssm.explicit",
                 EGO_ID,
                 "--device.ssm.measures",
-                "TTC DRAC",
+                "TTC DRAC PET",
                 "--device.ssm.file",
                 os.devnull,
                 "--device.ssm.range",
@@ -258,25 +322,17 @@ class RoadTask(NavigationTask):
         cfg = self.config
         paths = self._warm_paths.get(scale)
         if paths is None:
-            key = hashlib.sha256()
-            for file in (self.net_file, self.route_file, VTYPE_FILE):
-                key.update(file.read_bytes())
-            settings = (_sumo_version(), scale, cfg.step_length_s, cfg.warmup_s, cfg.n_warm_states, SUMO_OPTIONS)
-            key.update(repr(settings).encode())
-            directory = _cache_root(cfg.cache_dir) / key.hexdigest()[:20]
-            paths = self._warm_paths[scale] = [directory / f"warm_{k}.xml.gz" for k in range(cfg.n_warm_states)]
-        if all(p.is_file() for p in paths):
-            return paths
-        paths[0].parent.mkdir(parents=True, exist_ok=True)
-        self.session.load(self.sumo_args(scale, seed=0))
-        api = self.session.api
-        for k, path in enumerate(paths):
-            until = cfg.warmup_s + 20.0 * k
-            while api.simulation.getTime() < until - 1e-9:
-                api.simulationStep()
-            partial = path.with_name(f"{path.name}.{os.getpid()}.tmp.xml.gz")
-            api.simulation.saveState(str(partial))
-            os.replace(partial, path)  # atomic: parallel workers may build the same states
+            settings = (scale, cfg.step_length_s, cfg.warmup_s, cfg.n_warm_states, SUMO_OPTIONS)
+            paths = warm_state_paths((self.net_file, self.route_file, VTYPE_FILE), settings, cfg.cache_dir, cfg.n_warm_states)
+            self._warm_paths[scale] = paths
+        if not all(p.is_file() for p in paths):
+            running = save_warm_states(self.session, self.sumo_args(scale, seed=0), paths, cfg.warmup_s)
+            if running == 0 and scale > 0.0:
+                warnings.warn(
+                    f"no traffic is running {cfg.warmup_s:g} s into {self.route_file}: every episode will have the ego "
+                    "alone (do the route file's departures start later? set begin_s)",
+                    stacklevel=2,
+                )
         return paths
 
     # ------------------------------------------------------------------ episode
@@ -299,21 +355,14 @@ class RoadTask(NavigationTask):
         self.start_time_s = api.simulation.getTime() + cfg.step_length_s
         front_x, front_y = api.vehicle.getPosition(EGO_ID)
         self.bicycle.reset_from_sumo(front_x, front_y, api.vehicle.getAngle(EGO_ID), api.vehicle.getSpeed(EGO_ID))
-        self.ego_min_gap_m = float(api.vehicle.getMinGap(EGO_ID))
-        api.vehicle.subscribeContext(
-            EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, SENSING_RANGE_M, [tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_LENGTH, tc.VAR_WIDTH]
-        )
+        api.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, SENSING_RANGE_M, list(SUBSCRIBED))
         # Per-episode state.
         self.step_index = 0
-        self._hint = -1
-        self._route_edge = ""
-        self._min_gaps: dict[str, float] = {}  # vehicle id -> minGap (constant per vehicle)
+        self.sensor.reset(float(api.vehicle.getMinGap(EGO_ID)))
         self.final_reason: str | None = None
         self.last_action: list[float] = [0.0] * len(self.action_features)
         self._terms = np.zeros((1, len(self.reward_term_names)))
         self.lateral_accel_m_s2 = self.jerk_m_s3 = 0.0
-        self.lane_index, self.lane_width_m, self.lateral_offset_m, self.speed_limit_m_s = 0, 3.5, 0.0, 0.0
-        self.lanes_left = self.lanes_right = 0.0
         self._fresh_meta = False
         self._outcome: str | None = None
         self._sense()
@@ -323,6 +372,8 @@ class RoadTask(NavigationTask):
         self.crash_type = self.crash_partner = self.sumo_collision_type = self.crash_sector = ""
         self.s_start_m = self.s_m
         self.target_lane = self.lane_index
+        self._target_edge = self.perception.edge_index
+        self._previous_target_lane = self.target_lane
         self.meta_speed_m_s = round(self.speed_m_s / cfg.meta_speed_step_m_s) * cfg.meta_speed_step_m_s
         self.metrics = {
             "min_ttc_s": math.inf,
@@ -388,6 +439,27 @@ class RoadTask(NavigationTask):
         if EGO_ID not in vehicle.getIDList():
             raise RuntimeError(f"SUMO did not insert the ego on lane {lane_id} at {position:.1f} m")
 
+    def _follow_sumo_ego(self, dt: float) -> bool:
+        """Set the bicycle's state from SUMO's ego after a step; False if the ego is no longer in the simulation.
+
+        Acceleration and yaw rate are the changes of speed and heading over the step; the road-wheel angle is the
+        kinematic bicycle's for that yaw rate (``sin(beta) = yaw_rate l_r / v``, ``tan(delta) = L / l_r tan(beta)``).
+        """
+        b, p, vehicle = self.bicycle, self.params, self.api.vehicle
+        try:
+            front_x, front_y = vehicle.getPosition(EGO_ID)
+        except sumo_errors():
+            return False
+        speed, heading = b.speed_m_s, b.heading_rad
+        b.reset_from_sumo(front_x, front_y, vehicle.getAngle(EGO_ID), vehicle.getSpeed(EGO_ID))
+        b.accel_m_s2 = (b.speed_m_s - speed) / dt
+        b.yaw_rate_rad_s = math.remainder(b.heading_rad - heading, math.tau) / dt
+        if b.speed_m_s > 0.1:
+            slip = math.asin(max(-1.0, min(1.0, b.yaw_rate_rad_s * p.rear_axle_to_cg_m / b.speed_m_s)))
+            steer = math.atan(p.wheelbase_m / p.rear_axle_to_cg_m * math.tan(slip))
+            b.steer_rad = max(-p.max_steer_rad, min(p.max_steer_rad, steer))
+        return True
+
     # ------------------------------------------------------------------ stepping
     def step(self, actions: NDArray[np.float64], active: NDArray[np.bool_]) -> None:
         if not active[0]:
@@ -397,6 +469,7 @@ class RoadTask(NavigationTask):
         self._fresh_meta = True
         dt = cfg.step_length_s
         terms, done = [0.0] * len(self.reward_term_names), 0
+        s_start = self.s_m
         for _ in range(self.substeps):
             accel, steer = (0.0, 0.0) if self.sumo_drives else self._commands(self.last_action)
             s_before = self.s_m
@@ -409,13 +482,17 @@ class RoadTask(NavigationTask):
                 break
         self.step_index += 1
         self._terms = np.array([terms]) / max(done, 1)  # the mean over the SUMO steps of the decision
+        names = self.reward_term_names
+        self._terms[0, names.index("progress")] = (self.s_m - s_start) / max(self.route.length_m - self.s_start_m, 1.0)
         if self._outcome is None:
             if self.s_m >= self.route.length_m - cfg.arrival_margin_m:
                 self._outcome = "arrived"
             elif self.time_s >= cfg.duration_s - 1e-9:
                 self._outcome = "timeout"
+        if self._outcome == "arrived":
+            self._terms[0, names.index("arrival")] = 1.0
         if self._outcome in ("crash", "off_road"):
-            self._terms[0, self.reward_term_names.index("crash")] = -1.0
+            self._terms[0, names.index("crash")] = -1.0
             if self._outcome == "off_road":
                 self.crash_type = OFF_ROAD
         if self._outcome is not None:
@@ -451,27 +528,6 @@ class RoadTask(NavigationTask):
         self._sense()
         return True
 
-    def _follow_sumo_ego(self, dt: float) -> bool:
-        """Set the bicycle's state from SUMO's ego after a step; False if the ego is no longer in the simulation.
-
-        Acceleration and yaw rate are the changes of speed and heading over the step; the road-wheel angle is the
-        kinematic bicycle's for that yaw rate (``sin(beta) = yaw_rate l_r / v``, ``tan(delta) = L / l_r tan(beta)``).
-        """
-        b, p, vehicle = self.bicycle, self.params, self.api.vehicle
-        try:
-            front_x, front_y = vehicle.getPosition(EGO_ID)
-        except sumo_errors():
-            return False
-        speed, heading = b.speed_m_s, b.heading_rad
-        b.reset_from_sumo(front_x, front_y, vehicle.getAngle(EGO_ID), vehicle.getSpeed(EGO_ID))
-        b.accel_m_s2 = (b.speed_m_s - speed) / dt
-        b.yaw_rate_rad_s = math.remainder(b.heading_rad - heading, math.tau) / dt
-        if b.speed_m_s > 0.1:
-            slip = math.asin(max(-1.0, min(1.0, b.yaw_rate_rad_s * p.rear_axle_to_cg_m / b.speed_m_s)))
-            steer = math.atan(p.wheelbase_m / p.rear_axle_to_cg_m * math.tan(slip))
-            b.steer_rad = max(-p.max_steer_rad, min(p.max_steer_rad, steer))
-        return True
-
     def _commands(self, action: list[float]) -> tuple[float, float]:
         """Acceleration [m/s^2] and steering angle [rad] commands of a normalised action."""
         cfg, b = self.config, self.bicycle
@@ -482,67 +538,112 @@ class RoadTask(NavigationTask):
         return self._meta_commands(round((action[0] + 1.0) * 2.0), b.speed_m_s)
 
     def _meta_commands(self, meta: int, speed: float) -> tuple[float, float]:
-        """Controller of the meta actions: lane centring on the target lane (:meth:`lane_centring_steer_rad`), P control
-        of the target speed."""
+        """Controller of the meta actions: lane centring on the target lane (:meth:`_steer_to_offset`), changing by
+        itself towards the route's lanes, and P control of the target speed capped by the advisory speed."""
         cfg, p, route = self.config, self.params, self.route
-        edge = route.edges[route.locate(self.s_m)[0]]
-        self.target_lane = min(self.target_lane, route.n_lanes[edge] - 1)
+        self._follow_target_lane()
+        k = self.perception.edge_index
+        n_lanes = route.n_lanes[route.edges[k]]
+        target_offset = self._target_offset_m()
+        settled = abs(self.route_lateral_m - target_offset) < SETTLED_OFFSET_M
         if self._fresh_meta:
             name = META_ACTIONS[meta]
             if name in ("left", "right"):
-                self.target_lane = min(max(self.target_lane + (1 if name == "left" else -1), 0), route.n_lanes[edge] - 1)
+                self.target_lane = min(max(self.target_lane + (1 if name == "left" else -1), 0), n_lanes - 1)
             elif name in ("faster", "slower"):
                 step = cfg.meta_speed_step_m_s if name == "faster" else -cfg.meta_speed_step_m_s
                 self.meta_speed_m_s = min(max(self.meta_speed_m_s + step, 0.0), p.max_speed_m_s)
             self._fresh_meta = False
-        accel = META_SPEED_GAIN_1_S * (min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1) - speed)
-        return accel, self.lane_centring_steer_rad(edge, self.target_lane)
+        if settled and self.s_m >= route.edge_start_s_m[k]:  # on the edge, not inside a junction
+            change, left_m = route.lane_guidance(k, self.target_lane, self.s_m)
+            if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * speed):
+                self.target_lane += 1 if change > 0 else -1
+        target_offset = self._target_offset_m()
+        wanted = min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1, self.perception.advisory_speed_m_s)
+        accel = META_SPEED_GAIN_1_S * (wanted - speed)
+        return accel, self._steer_to_offset(target_offset)
+
+    def _follow_target_lane(self) -> None:
+        """Carry the meta controller's target lane over to the next route edge along the connections."""
+        k = self.perception.edge_index
+        while self._target_edge < k:
+            self._previous_target_lane = self.target_lane
+            self.target_lane = self.route.next_lane(self._target_edge, self.target_lane)
+            self._target_edge += 1
+        self.target_lane = min(self.target_lane, self.route.n_lanes[self.route.edges[k]] - 1)
+
+    def _target_offset_m(self) -> float:
+        """Distance of the target lane's centre left of the reference line at the ego's arc length [m]; inside a
+        junction it goes linearly from the target lane before it to the target lane after it."""
+        route, s = self.route, self.s_m
+        k = self.perception.edge_index
+        after = self.lane_offset_m(k, self.target_lane, max(s, float(route.edge_start_s_m[k])))
+        entry = float(route.edge_end_s_m[k - 1]) if k > 0 else s
+        if k == 0 or s >= route.edge_start_s_m[k] or s <= entry:
+            return after
+        before = self.lane_offset_m(k - 1, self._previous_target_lane, entry)
+        fraction = (s - entry) / max(float(route.edge_start_s_m[k]) - entry, 1e-6)
+        return before + fraction * (after - before)
+
+    def lane_offset_m(self, edge_index: int, lane: int, s_m: float) -> float:
+        """Distance of the centre of ``lane`` of route edge ``edge_index`` left of the reference line at ``s_m`` [m]."""
+        route = self.route
+        edge = route.edges[edge_index]
+        return (lane - route.at(route.lane_position_list, s_m)) * route.lane_width_m[edge]
 
     def lane_centring_steer_rad(self, edge: str, lane: int) -> float:
-        """Steering angle [rad] of the lane-centring law towards ``lane`` of route edge ``edge``.
+        """Steering angle [rad] of the lane-centring law towards ``lane`` of route edge ``edge`` (see
+        :meth:`_steer_to_offset`; the lane's centre taken at the ego's arc length)."""
+        return self._steer_to_offset(self.lane_offset_m(self.route.edges.index(edge), lane, self.s_m))
+
+    def _steer_to_offset(self, offset_m: float) -> float:
+        """Steering angle [rad] that brings the front bumper to ``offset_m`` left of the reference line.
 
         A PD law on the lateral error sets a lateral acceleration (capped at ``META_LATERAL_ACCEL_M_S2``), added to
         the route's curvature; the steering angle is the bicycle's for that path curvature. The error is taken in the
-        route's frame (SUMO's lane mapping is ambiguous inside junctions): the offset from the route's reference
-        lane minus ``lane``'s offset from it, lanes counted from the right on ``edge`` (the route edge at the ego's
-        arc length, the next edge inside a junction).
-
-        :param edge: the route edge at the ego's arc length
-        :param lane: the lane index on ``edge`` to centre on
+        route's frame, which is continuous through junctions.
         """
         p, route = self.params, self.route
-        error = self.route_lateral_m - (lane - route.reference_lane[edge]) * self.lane_width_m
+        error = self.route_lateral_m - offset_m
         front_speed, front_direction = self.bicycle.front_velocity()  # the lateral offset is measured at the front bumper
         lateral_speed = front_speed * math.sin(front_direction - route.at(route.heading_list, self.s_m))
         omega = META_LATERAL_OMEGA_RAD_S
         lateral_accel = -(omega**2) * error - 2.0 * META_LATERAL_DAMPING * omega * lateral_speed
         lateral_accel = max(-META_LATERAL_ACCEL_M_S2, min(META_LATERAL_ACCEL_M_S2, lateral_accel))
-        curvature = lateral_accel / max(self.bicycle.speed_m_s, 1.0) ** 2 + self.curvature_1_m
+        curvature = lateral_accel / max(self.bicycle.speed_m_s, 1.0) ** 2 + self.perception.curvature_1_m
         return math.atan(p.wheelbase_m * curvature)
 
     def _step_terms(self, s_before: float, dt: float) -> tuple[float, ...]:
-        """Unweighted reward terms of one SUMO step (the crash term is set per decision)."""
-        cfg = self.config
-        target = max(min(cfg.target_speed_m_s, self.speed_limit_m_s), 0.1)
+        """Unweighted reward terms of one SUMO step (progress, arrival and crash are set per decision)."""
+        cfg, perception = self.config, self.perception
+        target = max(
+            min(cfg.target_speed_m_s, perception.speed_limit_m_s or cfg.target_speed_m_s, perception.advisory_speed_m_s), 1.0
+        )
         along = (self.s_m - s_before) / dt
-        progress = max(-1.0, 1.0 - abs(along - target) / target)
+        speed_term = -min(((along - target) / target) ** 2, 1.0)
         half_width = 0.5 * self.lane_width_m
         lane_keeping = -min((self.lateral_offset_m / half_width) ** 2, 1.0) if self.lane_id else -1.0
         speed = self.bicycle.speed_m_s
-        excess_lateral = self.lateral_accel_m_s2 - speed * speed * self.curvature_1_m
+        excess_lateral = self.lateral_accel_m_s2 - speed * speed * perception.curvature_1_m
         comfort = -min((self.bicycle.accel_m_s2**2 + excess_lateral**2) / cfg.comfort_accel_m_s2**2, 1.0)
         jerk = -min((self.jerk_m_s3 / cfg.comfort_jerk_m_s3) ** 2, 1.0)
-        lead = self.neighbours[1]
+        lead = perception.neighbours[1]
         headway = lead.gap_m / speed if speed > 0.1 else math.inf
-        danger = max(0.0, 1.0 - lead.ttc_s / cfg.safe_ttc_s, 1.0 - headway / cfg.safe_headway_s)
-        return progress, lane_keeping, comfort, jerk, -min(danger, 1.0), 0.0
+        ttc = min(lead.ttc_s, self._conflict_ttc("crossing"), self._conflict_ttc("oncoming"))
+        danger = max(0.0, 1.0 - ttc / cfg.safe_ttc_s, 1.0 - headway / cfg.safe_headway_s)
+        return 0.0, speed_term, lane_keeping, comfort, jerk, -min(danger, 1.0), 0.0, 0.0
+
+    def _conflict_ttc(self, kind: str) -> float:
+        """Least TTC of this step's conflicts of ``kind`` [s] (inf if none)."""
+        conflicts = self.perception.conflicts
+        return math.inf if conflicts is None else conflicts.kinds[kind].ttc_s
 
     def _book_metrics(self, dt: float) -> None:
-        m, b = self.metrics, self.bicycle
-        lead = self.neighbours[1]
-        m["min_ttc_s"] = min(m["min_ttc_s"], lead.ttc_s)
+        m, b, perception = self.metrics, self.bicycle, self.perception
+        lead = perception.neighbours[1]
+        m["min_ttc_s"] = min(m["min_ttc_s"], lead.ttc_s, *(self._conflict_ttc(k) for k in ("lead", "crossing", "oncoming")))
         m["min_gap_m"] = min(m["min_gap_m"], lead.gap_m)
-        m["min_distance_m"] = min(m["min_distance_m"], self.nearest_distance_m)
+        m["min_distance_m"] = min(m["min_distance_m"], perception.nearby[0].distance_m if perception.nearby else math.inf)
         m["sum_speed"] += b.speed_m_s
         m["sum_abs_lateral"] += abs(self.lateral_offset_m)
         m["max_abs_yaw_rate"] = max(m["max_abs_yaw_rate"], abs(b.yaw_rate_rad_s))
@@ -550,157 +651,46 @@ class RoadTask(NavigationTask):
         m["distance_m"] += b.speed_m_s * dt
         m["sumo_steps"] += 1
 
-    # ------------------------------------------------------------------ sensing
     def _sense(self) -> None:
-        """Read the ego's surroundings from SUMO after a step and detect crash / off-road."""
-        cfg, api, b, route = self.config, self.api, self.bicycle, self.route
-        vehicle = api.vehicle
-        self.time_s = api.simulation.getTime() - self.start_time_s
-        self.s_m, self.route_lateral_m, self._hint = route.project(b.front_x_m, b.front_y_m, self._hint)
-        self.heading_error_rad = math.remainder(b.heading_rad - route.at(route.heading_list, self.s_m), math.tau)
-        self.curvature_1_m = route.at(route.curvature_list, self.s_m)
-        self.curvature_ahead_1_m = route.at(route.curvature_list, self.s_m + cfg.curvature_preview_m)
-        self.speed_m_s = speed = b.speed_m_s
-        self.lane_id = vehicle.getLaneID(EGO_ID)
-        info = self.lanes.get(self.lane_id)
-        off_road = info is None
-        if info is not None:
-            self.lane_index = info.index
-            self.lane_width_m = info.width_m
-            self.lateral_offset_m = vehicle.getLateralLanePosition(EGO_ID)
-            self.speed_limit_m_s = info.speed_limit_m_s
-            half = 0.5 * info.width_m
-            if not self.lane_id.startswith(":"):
-                off_road = (info.index == 0 and self.lateral_offset_m < -half) or (
-                    info.index == info.n_lanes - 1 and self.lateral_offset_m > half and not info.opposite_on_left
-                )
-                self._keep_route(vehicle)
-            self.lanes_left = float(info.n_lanes - 1 - info.index)
-            self.lanes_right = float(info.index)
-        # Neighbours along the lanes.
-        far = cfg.observation_range_m
-        neighbours = []
-        for _, mode, leads in NEIGHBOUR_SLOTS:
-            if mode is None:
-                found = vehicle.getLeader(EGO_ID, far) if leads else vehicle.getFollower(EGO_ID, far)
-                if not found or not found[0]:  # TraCI: None, libsumo: ("", -1)
-                    neighbours.append(NO_NEIGHBOUR)
-                    continue
-                other, distance = found
-            else:
-                # mode bit 0: right side; no query towards a side without a lane
-                pairs = vehicle.getNeighbors(EGO_ID, mode) if (self.lanes_right if mode & 1 else self.lanes_left) else ()
-                if not pairs:
-                    neighbours.append(NO_NEIGHBOUR)
-                    continue
-                other, distance = pairs[0] if len(pairs) == 1 else min(pairs, key=_by_distance)
-            other_speed = vehicle.getSpeed(other)
-            if leads:
-                gap = distance + self.ego_min_gap_m
-            else:
-                min_gap = self._min_gaps.get(other)
-                if min_gap is None:
-                    min_gap = self._min_gaps[other] = vehicle.getMinGap(other)
-                gap = distance + min_gap
-            closing = speed - other_speed if leads else other_speed - speed
-            ttc = 0.0 if gap <= 0.0 else gap / closing if closing > 0.0 else math.inf
-            neighbours.append(Neighbour(other, gap, other_speed - speed, ttc))
-        self.neighbours = neighbours
-        # Junction ahead and its signal.
-        junction = route.next_junction(self.s_m)
-        self.junction_distance_m = cfg.junction_range_m
-        self.signal_state = SIGNAL_NONE
-        if junction is not None:
-            distance = max(junction.entry_s_m - self.s_m, 0.0)
-            self.junction_distance_m = min(distance, cfg.junction_range_m)
-            if junction.tls and distance <= cfg.junction_range_m:
-                link = junction.link_by_lane.get(self.lane_index, next(iter(junction.link_by_lane.values()), -1))
-                if link >= 0:
-                    self.signal_state = _SIGNAL_CODE.get(
-                        api.trafficlight.getRedYellowGreenState(junction.tls)[link], SIGNAL_NONE
-                    )
-        self._detect_contact(off_road)
-
-    def _keep_route(self, vehicle: Any) -> None:
-        """Give the ego its route back when ``moveToXY`` replaced it (after leaving the route's lanes)."""
-        edge = self.lane_id.rsplit("_", 1)[0]
-        if edge == self._route_edge:
-            return
-        self._route_edge = edge
-        if edge in self.route.edges:
-            remaining = self.route.edges[self.route.edges.index(edge) :]
-            if tuple(vehicle.getRoute(EGO_ID))[vehicle.getRouteIndex(EGO_ID) :] != remaining:
-                vehicle.setRoute(EGO_ID, list(remaining))
-
-    def _detect_contact(self, off_road: bool) -> None:
-        """Crash: SUMO reports a collision of the ego, or its footprint overlaps another car's; typed from geometry."""
-        api, b, p = self.api, self.bicycle, self.params
-        ego_xy = (b.x_m, b.y_m)
-        poses: dict[str, tuple[tuple[float, float], float, float, float]] = {}
-        self.nearest_distance_m = math.inf
-        self.nearest_relative_heading_rad = 0.0
-        touching: list[tuple[float, str]] = []
-        reach = 0.5 * math.hypot(p.length_m, p.width_m)
-        for vid, values in (api.vehicle.getContextSubscriptionResults(EGO_ID) or {}).items():
-            if vid == EGO_ID:
-                continue
-            heading = math.radians(90.0 - values[tc.VAR_ANGLE])
-            length, width = values[tc.VAR_LENGTH], values[tc.VAR_WIDTH]
-            front_x, front_y = values[tc.VAR_POSITION]
-            centre = centre_from_front(front_x, front_y, heading, length)
-            poses[vid] = (centre, heading, length, width)
-            distance = math.hypot(centre[0] - ego_xy[0], centre[1] - ego_xy[1])
-            if distance < self.nearest_distance_m:
-                self.nearest_distance_m = distance
-                self.nearest_relative_heading_rad = math.remainder(heading - b.heading_rad, math.tau)
-            if distance <= reach + 0.5 * math.hypot(length, width) and rectangles_overlap(
-                ego_xy, b.heading_rad, p.length_m, p.width_m, centre, heading, length, width
-            ):
-                touching.append((distance, vid))
-        reported = []
-        if api.simulation.getCollidingVehiclesNumber():
-            reported = [c for c in api.simulation.getCollisions() if EGO_ID in (c.collider, c.victim)]
-        if not touching and not reported:
-            if off_road:
-                self._outcome = "off_road"
-            return
-        if touching:
-            partner = min(touching)[1]
-        else:
-            partner = reported[0].victim if reported[0].collider == EGO_ID else reported[0].collider
-        if partner not in poses:  # reported by SUMO but outside the context radius: read its pose
-            heading = math.radians(90.0 - api.vehicle.getAngle(partner))
-            length = api.vehicle.getLength(partner)
-            front_x, front_y = api.vehicle.getPosition(partner)
-            centre = centre_from_front(front_x, front_y, heading, length)
-            poses[partner] = (centre, heading, length, api.vehicle.getWidth(partner))
-        centre, heading, _, _ = poses[partner]
-        self.crash_type, self.crash_sector = classify_crash(ego_xy, b.heading_rad, p.length_m, p.width_m, centre, heading)
-        self.crash_partner = partner
-        self.sumo_collision_type = next((c.type for c in reported if partner in (c.collider, c.victim)), "")
-        self._outcome = "crash"
+        """Read the ego's perception after a step; a contact or leaving the road sets the outcome."""
+        self.time_s = self.api.simulation.getTime() - self.start_time_s
+        self.perception = perception = self.sensor.sense(self.api, self.bicycle, self.time_s)
+        if perception.crash_partner:
+            self.crash_type, self.crash_sector = perception.crash_type, perception.crash_sector
+            self.crash_partner, self.sumo_collision_type = perception.crash_partner, perception.sumo_collision_type
+            self._outcome = "crash"
+        elif perception.off_road:
+            self._outcome = "off_road"
 
     # ------------------------------------------------------------------ outputs
     def observe(self) -> NDArray[np.float64]:
-        cfg, b = self.config, self.bicycle
+        cfg, b, perception = self.config, self.bicycle, self.perception
         far, cap = cfg.observation_range_m, cfg.ttc_cap_s
         row = [
-            self.speed_m_s,
+            perception.speed_m_s,
             b.accel_m_s2,
             b.steer_rad,
             b.yaw_rate_rad_s,
-            self.lateral_offset_m,
-            self.heading_error_rad,
-            self.curvature_1_m,
-            self.curvature_ahead_1_m,
-            self.speed_limit_m_s,
-            self.lanes_left,
-            self.lanes_right,
-            self.junction_distance_m,
-            self.signal_state,
+            perception.lateral_offset_m,
+            perception.heading_error_rad,
+            perception.curvature_1_m,
+            perception.curvature_ahead_1_m,
+            perception.speed_limit_m_s,
+            min(perception.advisory_speed_m_s, self.params.max_speed_m_s),
+            perception.lanes_left,
+            perception.lanes_right,
+            float(perception.route_lane_change),
+            min(perception.route_lane_distance_m, GUIDANCE_RANGE_M),
+            perception.junction_distance_m,
+            perception.signal_state,
         ]
-        for n in self.neighbours:
+        for n in perception.neighbours:
             row += [min(n.gap_m, far), n.relative_speed_m_s, min(n.ttc_s, cap)]
+        nearby = perception.nearby[:N_NEARBY]
+        for car in nearby:
+            row += [1.0, car.x_m, car.y_m, car.relative_heading_rad, car.speed_m_s, car.length_m]
+        row += [0.0] * (6 * (N_NEARBY - len(nearby)))
+        row += [min(self._conflict_ttc(kind), cap) for kind in ("crossing", "oncoming", "follow")]
         return np.array([row])
 
     def reward_terms(self) -> NDArray[np.float64]:
@@ -710,8 +700,9 @@ class RoadTask(NavigationTask):
         return [self._outcome]
 
     def trace_rows(self) -> list[dict[str, float | int | str]]:
-        b = self.bicycle
-        lead = self.neighbours[1]
+        b, perception = self.bicycle, self.perception
+        lead = perception.neighbours[1]
+        nearest = perception.nearby[0] if perception.nearby else None
         return [
             {
                 "step": self.step_index,
@@ -720,21 +711,26 @@ class RoadTask(NavigationTask):
                 "x_m": b.front_x_m,
                 "y_m": b.front_y_m,
                 "heading_rad": math.remainder(math.radians(b.sumo_angle_deg), math.tau),
-                "speed_m_s": self.speed_m_s,
+                "speed_m_s": perception.speed_m_s,
                 "acceleration_m_s2": b.accel_m_s2,
                 "steering_rad": b.steer_rad,
                 "yaw_rate_rad_s": b.yaw_rate_rad_s,
                 "jerk_m_s3": self.jerk_m_s3,
-                "lateral_offset_m": self.lateral_offset_m,
-                "heading_error_rad": self.heading_error_rad,
-                "lane": self.lane_id,
-                "route_s_m": self.s_m,
+                "lateral_offset_m": perception.lateral_offset_m,
+                "heading_error_rad": perception.heading_error_rad,
+                "lane": perception.lane_id,
+                "route_lane": perception.lane_index,
+                "route_s_m": perception.s_m,
+                "route_lane_change": perception.route_lane_change,
                 "lead_gap_m": lead.gap_m,
                 "lead_ttc_s": lead.ttc_s,
-                "nearest_distance_m": self.nearest_distance_m,
-                "nearest_relative_heading_rad": self.nearest_relative_heading_rad,
-                "junction_distance_m": self.junction_distance_m,
-                "signal_state": self.signal_state,
+                "crossing_ttc_s": self._conflict_ttc("crossing"),
+                "oncoming_ttc_s": self._conflict_ttc("oncoming"),
+                "follow_ttc_s": self._conflict_ttc("follow"),
+                "nearest_distance_m": nearest.distance_m if nearest else math.inf,
+                "nearest_relative_heading_rad": nearest.relative_heading_rad if nearest else 0.0,
+                "junction_distance_m": perception.junction_distance_m,
+                "signal_state": perception.signal_state,
                 "crash_type": self.crash_type,
                 **dict(zip(self._action_columns, self.last_action, strict=True)),
             }
@@ -754,6 +750,7 @@ class RoadTask(NavigationTask):
             "sumo_collision_type": self.sumo_collision_type,
             "scenario": self.scenario.name,
             "min_ttc_s": m["min_ttc_s"],
+            **self.sensor.conflicts.episode_summary(),
             "min_gap_m": m["min_gap_m"],
             "min_distance_m": m["min_distance_m"],
             "mean_speed_m_s": m["sum_speed"] / steps,
@@ -772,18 +769,3 @@ class RoadTask(NavigationTask):
     def close(self) -> None:
         self.session.close()
         self.api = None
-
-
-def _sumo_version() -> str:
-    try:
-        return importlib.metadata.version("eclipse-sumo")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown"
-
-
-def _cache_root(configured: str) -> Path:
-    if configured:
-        return Path(configured)
-    if os.environ.get("EADRL_CACHE_DIR"):
-        return Path(os.environ["EADRL_CACHE_DIR"]) / "road"
-    return Path.home() / ".cache" / "eadrl" / "road"

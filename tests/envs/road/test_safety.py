@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from eadrl.envs.road.crash import ANGLE, HEAD_ON, OFF_ROAD, REAR_END, SIDESWIPE
-from eadrl.envs.road.task import EGO_ID, RoadTask
+from eadrl.envs.road.sensing import EGO_ID
+from eadrl.envs.road.task import RoadTask
 from tests.envs.road.helpers import add_car, drive
 
 QUIET = {"traffic_scale": 0.0, "duration_s": 60.0}  # no SUMO traffic: only the cars a test adds
