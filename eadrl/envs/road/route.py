@@ -23,7 +23,7 @@ from shapely.geometry import LineString
 #: spacing of the resampled reference line [m]
 STEP_M = 1.0
 #: half width of the moving average applied to the heading [m] (spreads the small kinks at edge joins)
-SMOOTHING_HALF_WINDOW_M = 8.0
+SMOOTHING_HALF_WINDOW_M = 2.0
 #: a projection farther than this from the line around the last position falls back to a full search [m]
 _LOCAL_SEARCH_LIMIT_M = 12.0
 

@@ -158,7 +158,9 @@ class Sensor:
         vehicle = api.vehicle
         p.lane_id = vehicle.getLaneID(EGO_ID)
         info = self.lanes.get(p.lane_id)
-        p.off_road = info is None
+        # SUMO maps no lane to a car it cannot place on one, but also, for a step, to one exactly at the joint of an
+        # internal lane and the next edge: off the network counts as off-road only outside the route edge's lanes
+        p.off_road = info is None and not -0.5 <= self._lane_position <= route.n_lanes[route.edges[p.edge_index]] - 0.5
         if info is not None:
             p.speed_limit_m_s = info.speed_limit_m_s
             if not p.lane_id.startswith(":"):
@@ -184,7 +186,7 @@ class Sensor:
         edge = route.edges[k]
         n = route.n_lanes[edge]
         p.lane_width_m = route.lane_width_m[edge]
-        position = route.lane_of(p.s_m, p.route_lateral_m)
+        self._lane_position = position = route.lane_of(p.s_m, p.route_lateral_m)
         p.lane_index = min(max(round(position), 0), n - 1)
         p.lateral_offset_m = (position - p.lane_index) * p.lane_width_m
         p.lanes_left, p.lanes_right = float(n - 1 - p.lane_index), float(p.lane_index)

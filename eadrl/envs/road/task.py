@@ -49,7 +49,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -64,7 +64,7 @@ from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
 from eadrl.envs.road.crash import OFF_ROAD
 from eadrl.envs.road.networks import EGO_VTYPE, VTYPE_FILE, check_sumo_file, read_routes
-from eadrl.envs.road.route import LaneInfo, RouteGeometry, lane_table
+from eadrl.envs.road.route import STEP_M, LaneInfo, RouteGeometry, lane_table
 from eadrl.envs.road.scenarios import Scenario, scenario_choices
 from eadrl.envs.road.sensing import (
     EGO_ID,
@@ -83,6 +83,9 @@ N_NEARBY = 6
 #: gains of the meta-action controller: lateral PD on the target-lane offset (natural frequency 0.8 rad/s, damping
 #: 0.9: a 3.5 m lane change in about 4 s) and a proportional speed loop (time constant 1.5 s); our choice
 META_LATERAL_OMEGA_RAD_S, META_LATERAL_DAMPING, META_SPEED_GAIN_1_S, META_LATERAL_ACCEL_M_S2 = 0.8, 0.9, 1.0 / 1.5, 3.0
+#: gain of the speed loop above the wanted speed (time constant 0.5 s: the advisory speed for a turn already leaves
+#: the braking distance at 2 m/s^2, so it must be tracked closely) [1/s]
+META_BRAKE_GAIN_1_S = 2.0
 #: the meta controller changes towards the route's lanes once the lane it is in leaves the route within this
 #: distance, or within this time at its speed (our choice: a lane change takes about 4 s) [m], [s]
 ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S = 150.0, 10.0
@@ -538,14 +541,13 @@ class RoadTask(NavigationTask):
         return self._meta_commands(round((action[0] + 1.0) * 2.0), b.speed_m_s)
 
     def _meta_commands(self, meta: int, speed: float) -> tuple[float, float]:
-        """Controller of the meta actions: lane centring on the target lane (:meth:`_steer_to_offset`), changing by
+        """Controller of the meta actions: lane centring on the target lane (:meth:`_steer_to_path`), changing by
         itself towards the route's lanes, and P control of the target speed capped by the advisory speed."""
         cfg, p, route = self.config, self.params, self.route
         self._follow_target_lane()
         k = self.perception.edge_index
         n_lanes = route.n_lanes[route.edges[k]]
-        target_offset = self._target_offset_m()
-        settled = abs(self.route_lateral_m - target_offset) < SETTLED_OFFSET_M
+        settled = abs(self.route_lateral_m - self._target_offset_m(self.s_m)) < SETTLED_OFFSET_M
         if self._fresh_meta:
             name = META_ACTIONS[meta]
             if name in ("left", "right"):
@@ -558,10 +560,9 @@ class RoadTask(NavigationTask):
             change, left_m = route.lane_guidance(k, self.target_lane, self.s_m)
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * speed):
                 self.target_lane += 1 if change > 0 else -1
-        target_offset = self._target_offset_m()
         wanted = min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1, self.perception.advisory_speed_m_s)
-        accel = META_SPEED_GAIN_1_S * (wanted - speed)
-        return accel, self._steer_to_offset(target_offset)
+        gain = META_SPEED_GAIN_1_S if speed <= wanted else META_BRAKE_GAIN_1_S
+        return gain * (wanted - speed), self._steer_to_path(self._target_offset_m)
 
     def _follow_target_lane(self) -> None:
         """Carry the meta controller's target lane over to the next route edge along the connections."""
@@ -572,45 +573,56 @@ class RoadTask(NavigationTask):
             self._target_edge += 1
         self.target_lane = min(self.target_lane, self.route.n_lanes[self.route.edges[k]] - 1)
 
-    def _target_offset_m(self) -> float:
-        """Distance of the target lane's centre left of the reference line at the ego's arc length [m]; inside a
-        junction it goes linearly from the target lane before it to the target lane after it."""
-        route, s = self.route, self.s_m
-        k = self.perception.edge_index
-        after = self.lane_offset_m(k, self.target_lane, max(s, float(route.edge_start_s_m[k])))
-        entry = float(route.edge_end_s_m[k - 1]) if k > 0 else s
-        if k == 0 or s >= route.edge_start_s_m[k] or s <= entry:
-            return after
-        before = self.lane_offset_m(k - 1, self._previous_target_lane, entry)
-        fraction = (s - entry) / max(float(route.edge_start_s_m[k]) - entry, 1e-6)
-        return before + fraction * (after - before)
+    def _target_offset_m(self, s_m: float) -> float:
+        """Distance of the target lane's centre left of the reference line at arc length ``s_m`` [m] (near the ego);
+        inside a junction it goes linearly from the target lane before it to the target lane after it."""
+        route = self.route
+        k = route.locate(s_m)[0]
+        if k == self._target_edge:
+            lane, before_lane = self.target_lane, self._previous_target_lane
+        elif k > self._target_edge:
+            lane, before_lane = route.next_lane(self._target_edge, self.target_lane), self.target_lane
+        else:
+            lane = before_lane = self._previous_target_lane
+        lane = min(lane, route.n_lanes[route.edges[k]] - 1)
+        start = float(route.edge_start_s_m[k])
+        entry = float(route.edge_end_s_m[k - 1]) if k > 0 else start
+        if s_m >= start or s_m <= entry:
+            return self.lane_offset_m(k, lane, s_m)
+        before = self.lane_offset_m(k - 1, min(before_lane, route.n_lanes[route.edges[k - 1]] - 1), entry)
+        after = self.lane_offset_m(k, lane, start)
+        return before + (s_m - entry) / (start - entry) * (after - before)
 
     def lane_offset_m(self, edge_index: int, lane: int, s_m: float) -> float:
         """Distance of the centre of ``lane`` of route edge ``edge_index`` left of the reference line at ``s_m`` [m]."""
         route = self.route
-        edge = route.edges[edge_index]
-        return (lane - route.at(route.lane_position_list, s_m)) * route.lane_width_m[edge]
+        return (lane - route.at(route.lane_position_list, s_m)) * route.lane_width_m[route.edges[edge_index]]
 
     def lane_centring_steer_rad(self, edge: str, lane: int) -> float:
-        """Steering angle [rad] of the lane-centring law towards ``lane`` of route edge ``edge`` (see
-        :meth:`_steer_to_offset`; the lane's centre taken at the ego's arc length)."""
-        return self._steer_to_offset(self.lane_offset_m(self.route.edges.index(edge), lane, self.s_m))
+        """Steering angle [rad] of the lane-centring law towards ``lane`` of route edge ``edge`` (:meth:`_steer_to_path`)."""
+        k = self.route.edges.index(edge)
+        return self._steer_to_path(lambda s: self.lane_offset_m(k, lane, s))
 
-    def _steer_to_offset(self, offset_m: float) -> float:
-        """Steering angle [rad] that brings the front bumper to ``offset_m`` left of the reference line.
+    def _steer_to_path(self, offset_at: Callable[[float], float]) -> float:
+        """Steering angle [rad] that brings the front bumper onto the path ``offset_at(s)`` metres left of the
+        reference line.
 
-        A PD law on the lateral error sets a lateral acceleration (capped at ``META_LATERAL_ACCEL_M_S2``), added to
-        the route's curvature; the steering angle is the bicycle's for that path curvature. The error is taken in the
-        route's frame, which is continuous through junctions.
+        A PD law on the lateral error (the error's rate relative to the path's own slope) sets a lateral acceleration
+        (capped at ``META_LATERAL_ACCEL_M_S2``), added to the path's curvature (the reference line's plus the second
+        derivative of the offset); the steering angle is the bicycle's for that path curvature. Errors are taken in
+        the route's frame, which is continuous through junctions.
         """
-        p, route = self.params, self.route
-        error = self.route_lateral_m - offset_m
+        p, route, s = self.params, self.route, self.s_m
+        here, ahead, behind = offset_at(s), offset_at(s + STEP_M), offset_at(s - STEP_M)
+        slope, bend = (ahead - behind) / (2.0 * STEP_M), (ahead - 2.0 * here + behind) / STEP_M**2
+        error = self.route_lateral_m - here
         front_speed, front_direction = self.bicycle.front_velocity()  # the lateral offset is measured at the front bumper
-        lateral_speed = front_speed * math.sin(front_direction - route.at(route.heading_list, self.s_m))
+        relative = front_direction - route.at(route.heading_list, s)
+        lateral_speed = front_speed * (math.sin(relative) - math.cos(relative) * slope)
         omega = META_LATERAL_OMEGA_RAD_S
         lateral_accel = -(omega**2) * error - 2.0 * META_LATERAL_DAMPING * omega * lateral_speed
         lateral_accel = max(-META_LATERAL_ACCEL_M_S2, min(META_LATERAL_ACCEL_M_S2, lateral_accel))
-        curvature = lateral_accel / max(self.bicycle.speed_m_s, 1.0) ** 2 + self.perception.curvature_1_m
+        curvature = lateral_accel / max(self.bicycle.speed_m_s, 1.0) ** 2 + self.perception.curvature_1_m + bend
         return math.atan(p.wheelbase_m * curvature)
 
     def _step_terms(self, s_before: float, dt: float) -> tuple[float, ...]:

@@ -139,10 +139,10 @@ def test_subproc_vec_env_of_two() -> None:
         try:
             envs.seed(3)
             obs = envs.reset()
-            assert obs.shape == (2, 31)
+            assert obs.shape == (2, len(parent.task.layout))
             for _ in range(60):  # past one timeout: auto-reset inside the workers
                 obs, rewards, _dones, infos = envs.step(np.zeros((2, 2), dtype=np.float32))
-            assert obs.shape == (2, 31) and np.isfinite(rewards).all()
+            assert obs.shape == (2, len(parent.task.layout)) and np.isfinite(rewards).all()
             assert all(info["trace"]["time_s"] < 1.05 for info in infos)  # both restarted at the 5 s timeout
         finally:
             envs.close()
