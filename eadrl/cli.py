@@ -10,7 +10,10 @@ Commands:
 * ``evaluate``: run a policy on a named evaluation suite; per-episode rows, aggregates with intervals, figures.
 * ``compare``: train every (algorithm, seed) job under one protocol, locally or on Ray, and summarise stability.
 * ``report``: draw the paper's figures and one self-contained HTML page from run and evaluation folders.
-* ``config``: print the documented settings of the maritime and road tasks.
+* ``config``: print the documented settings of the maritime and road tasks (``--world sea|road|all``).
+
+``train --config FILE.yaml`` and ``evaluate --config FILE.yaml`` take the env's settings from a YAML mapping (the
+fields ``eadrl config`` prints); ``train`` keeps a copy in the run folder (``env_config.yaml``).
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ from eadrl.envs.maritime.envs import SeaParallelEnv
 
 #: the EADRL model trained for the Singapore EBG encounter, shipped with the project (``models/README.md``)
 BUNDLED_EBG_MODEL = PROJECT_ROOT / "models" / "eadrl_singapore_ebg.zip"
+#: the copy of ``eadrl train --config``'s file in the run folder
+ENV_CONFIG_FILE = "env_config.yaml"
 #: how the bundled model was trained (``models/README.md``), for the message when it no longer fits the env
 BUNDLED_EBG_RETRAIN = (
     "eadrl train --env sea-parallel --vessels 5 --steps 300000 --gradient-steps 5 --seed 0 --out runs/ebg_model_g5, "
@@ -208,12 +213,18 @@ def _train(args: argparse.Namespace) -> int:
 
     import torch
 
-    from eadrl.evaluation.compare import build_model, make_training_env
+    from eadrl.evaluation.compare import build_model, load_env_config, make_training_env
 
     torch.set_num_threads(args.threads)
     out = Path(args.out)
-    env = make_training_env(args.env, args.vessels)
+    env_config = load_env_config(args.config, args.env) if args.config else None
+    try:
+        env = make_training_env(args.env, args.vessels, env_config)
+    except ValueError as error:
+        raise ValueError(f"{args.config}: {error}" if args.config else str(error)) from None
     out.mkdir(parents=True, exist_ok=True)
+    if args.config:  # the env's settings, to reproduce the run and to evaluate the model on its env
+        (out / ENV_CONFIG_FILE).write_text(Path(args.config).read_text())
     settings: dict[str, Any] = {
         "learning_starts": args.learning_starts,
         "batch_size": args.batch_size,
@@ -224,9 +235,11 @@ def _train(args: argparse.Namespace) -> int:
     }
     model = build_model(args.algorithm, env, settings, args.seed, verbose=1)
     (out / "command.txt").write_text(shlex.join(["eadrl", *args.argv]) + "\n")
-    (out / "args.json").write_text(json.dumps(vars(args), default=str, indent=2) + "\n")
+    record = {**vars(args), "env_config": env_config}
+    (out / "args.json").write_text(json.dumps(record, default=str, indent=2) + "\n")
     model.learn(total_timesteps=args.steps, progress_bar=not args.quiet)
     model.save(out / "model.zip")
+    env.close()  # a road env gives up the process's libsumo simulation
     print(f"saved {out / 'model.zip'} after {model.num_timesteps} steps")
     return 0
 
@@ -246,6 +259,10 @@ def _evaluate(args: argparse.Namespace) -> int:
     from eadrl.evaluation.suites import get_suite
 
     suite = get_suite(args.suite)
+    if args.config:
+        suite = _suite_with_config(suite, Path(args.config))
+    else:
+        _note_training_config(args.policy)
     check_policy_world(policy_world(args.policy), [suite])
     policy = make_policy(args.policy, args.algorithm)
     rows, steps = evaluate_policy(policy, suite, args.episodes, progress=not args.quiet)
@@ -261,6 +278,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "n_rows": len(rows),
         "seeds": sorted({int(s) for s in rows["seed"]}),
         "bootstrap_seed": args.seed,
+        "env_config": args.config,
         **aggregate(rows, suite.world, seed=args.seed),
     }
     (out / "metrics.json").write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
@@ -272,6 +290,32 @@ def _evaluate(args: argparse.Namespace) -> int:
             print(f"  {name:<34} {_format_interval(value)}")
     print(f"wrote {out / 'episodes.csv'}, {out / 'steps.csv'}, {out / 'metrics.json'}, {out / 'index.html'}")
     return 0
+
+
+def _suite_with_config(suite: Any, path: Path) -> Any:
+    """``suite`` with the settings of the YAML file ``path`` over every episode's env config (checked per env)."""
+    from dataclasses import replace
+
+    from eadrl.evaluation.compare import load_env_config
+
+    def build(n_episodes: int | None) -> list[Any]:
+        episodes = suite.build(n_episodes)
+        settings = {env_id: load_env_config(path, env_id) for env_id in {e.env_id for e in episodes}}
+        return [replace(e, config={**e.config, **settings[e.env_id]}) for e in episodes]
+
+    build(1)  # check the file now, before the policy is loaded
+    return replace(suite, description=f"{suite.description}, with the settings of {path}", build=build)
+
+
+def _note_training_config(policy: str) -> None:
+    """Say so when a saved model was trained with ``--config`` and is evaluated without it."""
+    saved = Path(policy).parent / ENV_CONFIG_FILE
+    if policy.endswith(".zip") and saved.is_file():
+        print(
+            f"note: {policy} was trained on the env settings of {saved}; this runs the suite's own envs "
+            f"(add --config {saved} to evaluate it on its training env)",
+            file=sys.stderr,
+        )
 
 
 def _json_safe(value: Any) -> Any:
@@ -336,9 +380,12 @@ def _config(args: argparse.Namespace) -> int:
     from eadrl.envs.maritime.task import MaritimeConfig
     from eadrl.envs.road.config import RoadConfig
 
-    print(MaritimeConfig.describe())
-    print()
-    print(RoadConfig.describe())
+    tables = []
+    if args.world in ("sea", "all"):
+        tables.append(MaritimeConfig.describe())
+    if args.world in ("road", "all"):
+        tables.append(RoadConfig.describe())
+    print("\n\n".join(tables))
     return 0
 
 
@@ -386,6 +433,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--noise-std", type=float, default=0.1, help="std of the Gaussian action noise (default: 0.1)")
     train.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
     train.add_argument("--tensorboard", action="store_true", help="log to <out>/tensorboard")
+    train.add_argument(
+        "--config",
+        metavar="FILE.yaml",
+        help="the env's settings: a YAML mapping of its config fields (see eadrl config), kept in the run folder",
+    )
     train.add_argument("--out", required=True, help="run folder")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
@@ -419,6 +471,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--suite", required=True, choices=tuple(SUITES), help="evaluation suite (seeds from 1,000,000)")
     evaluate.add_argument("--episodes", type=_positive_int, help="run only the suite's first N episodes")
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the bootstrap intervals (default: 0)")
+    evaluate.add_argument(
+        "--config",
+        metavar="FILE.yaml",
+        help=f"env settings over the suite's (e.g. a run folder's {ENV_CONFIG_FILE}, to evaluate on the training env)",
+    )
     evaluate.add_argument("--out", required=True, help="output folder")
     evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluate.set_defaults(handler=_evaluate)
@@ -450,6 +507,12 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--quiet", action="store_true", help="no progress bar")
     report.set_defaults(handler=_report)
     config = commands.add_parser("config", help="print the documented maritime and road settings")
+    config.add_argument(
+        "--world",
+        choices=("sea", "road", "all"),
+        default="all",
+        help="the sea's settings, the road's or both (default)",
+    )
     config.set_defaults(handler=_config)
     return parser
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -235,3 +236,87 @@ def test_replay_with_one_controlled_vessel_has_no_pair_to_report(tmp_path: Path,
     assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 0
     assert (tmp_path / "out" / "trajectories.png").is_file()
     assert "replayed:    closest approach" not in capsys.readouterr().out
+
+
+ROAD_DATA = Path(__file__).parent / "envs" / "road" / "data"
+
+
+@pytest.mark.parametrize(("world", "present", "absent"), [("road", "begin_s", "n_vessels"), ("sea", "n_vessels", "begin_s")])
+def test_config_prints_one_world(world: str, present: str, absent: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["config", "--world", world]) == 0
+    out = capsys.readouterr().out
+    assert f"| `{present}` |" in out and f"| `{absent}` |" not in out
+
+
+def test_config_prints_both_worlds_by_default(capsys: pytest.CaptureFixture[str]) -> None:
+    from eadrl.envs.maritime.task import MaritimeConfig
+    from eadrl.envs.road.config import RoadConfig
+
+    assert main(["config"]) == 0
+    assert capsys.readouterr().out == f"{MaritimeConfig.describe()}\n\n{RoadConfig.describe()}\n"
+
+
+@pytest.mark.parametrize(
+    ("env", "text", "message"),
+    [
+        ("eadrl/RoadHighway-v0", "begin: 100\n", r"unknown RoadConfig key\(s\) 'begin' \(did you mean 'begin_s'\?\)"),
+        ("eadrl/RoadHighway-v0", "begin_s: -5\n", r"RoadConfig.begin_s: -5 is outside"),
+        ("eadrl/RoadHighway-v0", "sumo_args: --seed 3\n", r"RoadConfig.sumo_args: --seed is an option the task sets itself"),
+        ("eadrl/RoadHighway-v0", "net_file: x.net.xml\n", r"a custom net_file needs a route_file"),
+        ("eadrl/SeaEncounter-v0", "n_vessels: many\n", r"MaritimeConfig.n_vessels: expected a finite number"),
+        ("eadrl/SeaEncounter-v0", "net_file: x.net.xml\n", r"unknown MaritimeConfig key\(s\) 'net_file'"),
+        ("eadrl/RoadHighway-v0", "- a\n- b\n", r"must be a mapping of setting: value, got list"),
+        ("eadrl/RoadHighway-v0", "a: [b\n", r"is not valid YAML"),
+        ("Pendulum-v1", "g: 9.81\n", r"env 'Pendulum-v1' takes no eadrl config"),
+    ],
+)
+def test_bad_training_configs_name_the_file_and_the_key(
+    env: str, text: str, message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = tmp_path / "my.yaml"
+    config.write_text(text)
+    argv = ["train", "--env", env, "--steps", "10", "--config", str(config), "--out", str(tmp_path / "run")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert str(config) in err
+    assert re.search(message, err), err
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_missing_training_config_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["train", "--env", "eadrl/RoadHighway-v0", "--steps", "10", "--config", str(tmp_path / "none.yaml")]
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 2
+    assert f"--config: no config file '{tmp_path / 'none.yaml'}'" in capsys.readouterr().err
+
+
+def test_the_env_refusing_a_config_names_the_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    config = tmp_path / "my.yaml"
+    config.write_text(f"net_file: {ROAD_DATA / 'detour.net.xml'}\nroute_file: {ROAD_DATA / 'detour_routes.rou.xml'}\n")
+    argv = ["train", "--env", "eadrl/RoadHighway-v0", "--steps", "10", "--config", str(config), "--out", str(tmp_path / "r")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"eadrl train: {config}: RoadConfig.route:") and "detour" in err
+
+
+def test_train_on_an_own_road_network_and_evaluate_on_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    config = tmp_path / "my.yaml"
+    config.write_text(
+        f"net_file: {ROAD_DATA / 'detour.net.xml'}\nroute_file: {ROAD_DATA / 'detour_routes.rou.xml'}\nroute: detour\n"
+        f"duration_s: 5\nwarmup_s: 20\nn_warm_states: 1\ncache_dir: {tmp_path / 'cache'}\n"
+    )
+    run = tmp_path / "run"
+    argv = ["train", "--env", "eadrl/RoadHighway-v0", "--steps", "60", "--learning-starts", "30", "--net-arch", "8"]
+    assert main([*argv, "--quiet", "--config", str(config), "--out", str(run)]) == 0
+    assert (run / "env_config.yaml").read_text() == config.read_text()
+    record = json.loads((run / "args.json").read_text())
+    assert record["config"] == str(config) and record["env_config"]["route"] == "detour"
+    # Without --config the suite's own env runs, and a note says how to use the training env's settings.
+    evaluate = ["evaluate", "--policy", str(run / "model.zip"), "--suite", "road-highway", "--episodes", "1", "--quiet"]
+    assert main([*evaluate, "--config", str(run / "env_config.yaml"), "--out", str(tmp_path / "eval")]) == 0
+    metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert metrics["env_config"] == str(run / "env_config.yaml") and metrics["n_episodes"] == 1
+    steps = pd.read_csv(tmp_path / "eval" / "steps.csv")
+    assert steps["time_s"].max() <= 5.0 + 1e-6  # duration_s of the config, not the highway's 100 s
+    capsys.readouterr()
+    assert main(["evaluate", "--policy", str(run / "model.zip"), "--suite", "imazu", "--out", str(tmp_path / "e2")]) == 2
+    assert "--config" in capsys.readouterr().err  # the note, then the refusal of a car model on a sea suite

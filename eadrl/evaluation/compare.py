@@ -130,13 +130,68 @@ def make_env(name: str, n_vessels: int = 5, config: Mapping[str, Any] | None = N
     return gym.make(name, config=settings) if name.startswith("eadrl/") else gym.make(name)
 
 
-def make_training_env(name: str, n_vessels: int = 5) -> Any:
-    """The training env: :func:`make_env` wrapped in SB3's ``Monitor``, or a shared-policy VecEnv of the vessels."""
+def env_class(name: str) -> Any:
+    """The class of env ``name`` (a gymnasium id or one of :data:`PARALLEL_ENVS`).
+
+    :raises ValueError: an unknown env
+    """
+    import gymnasium as gym
+    from gymnasium.envs.registration import load_env_creator
+
+    if name == "sea-parallel":
+        from eadrl.envs.maritime.envs import SeaParallelEnv
+
+        return SeaParallelEnv
+    if name == "ebg-parallel":
+        from eadrl.ais.envs import AISParallelEnv
+
+        return AISParallelEnv
+    if name not in gym.registry:
+        make_env(name)  # raises with the list of ids
+    entry_point = gym.spec(name).entry_point
+    return load_env_creator(entry_point) if isinstance(entry_point, str) else entry_point
+
+
+def load_env_config(path: str | Path, env: str) -> dict[str, Any]:
+    """The env settings of a YAML file, checked against ``env``'s config class: a mapping of its config settings
+    (:class:`~eadrl.envs.road.config.RoadConfig` fields for a road env, ``MaritimeConfig`` fields for a sea env).
+
+    :raises ValueError: the file is missing, not YAML or not a mapping, ``env`` takes no config, or a key is unknown or a
+        value bad (the message names the file and the key)
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"--config: no config file {str(path)!r}")
+    try:
+        data = yaml.safe_load(file.read_text())
+    except yaml.YAMLError as error:
+        raise ValueError(f"--config: {file} is not valid YAML ({error})") from None
+    data = {} if data is None else data
+    if not isinstance(data, dict):
+        raise ValueError(f"--config: {file} must be a mapping of setting: value, got {type(data).__name__}")
+    cls = env_class(env)
+    task_class = getattr(cls, "task_class", None)
+    if task_class is None:
+        raise ValueError(f"--config: {file}: env {env!r} takes no eadrl config (only the eadrl envs do)")
+    config_class = task_class.config_class
+    try:
+        config_class.from_mapping({**getattr(cls, "config_defaults", {}), **data}, source=str(file))
+    except (TypeError, ValueError) as error:
+        message = str(error)
+        raise ValueError(message if message.startswith(str(file)) else f"{file}: {message}") from None
+    return {str(key): value for key, value in data.items()}
+
+
+def make_training_env(name: str, n_vessels: int = 5, config: Mapping[str, Any] | None = None) -> Any:
+    """The training env: :func:`make_env` wrapped in SB3's ``Monitor``, or a shared-policy VecEnv of the vessels.
+
+    :param config: the env's config settings (:func:`load_env_config` of ``eadrl train --config``)
+    """
     from stable_baselines3.common.monitor import Monitor
 
     from eadrl.envs.common.vec_env import SharedPolicyVecEnv
 
-    env = make_env(name, n_vessels)
+    env = make_env(name, n_vessels, config)
     return SharedPolicyVecEnv(env) if name in PARALLEL_ENVS else Monitor(env)
 
 

@@ -1,12 +1,33 @@
 """Settings of the road task (:class:`RoadConfig`): network and routes, traffic, the ego's limits, the reward.
 
 ``eadrl config --world road`` prints them with their units and ranges.
+
+Own networks: ``net_file`` (a SUMO ``.net.xml``), ``route_file`` (its traffic: routes, vehicles, trips, flows) and
+``route``, the id of the ego's route in it: a ``<route>``, a ``<vehicle>`` or ``<flow>`` with a route, or a
+``<trip>`` / ``<flow>`` given by ``from``/``to`` edges (and ``via``) or junctions, which the task routes for a
+passenger car (:func:`~eadrl.envs.road.networks.ego_route_edges`). ``begin_s`` is SUMO's begin time, where the
+traffic warm-up starts: set it to the first departure of a route file whose traffic starts late in the day (a city's
+trips at 25,205 s), or every episode runs with the ego alone. ``sumo_args`` adds SUMO command-line options to the
+task's own (``--junction-taz``, ``-a more.add.xml``); the options the task sets itself are refused
+(:data:`TASK_SUMO_OPTIONS` says which setting to use instead). The task has SUMO load the files once, in a
+subprocess, and reports SUMO's own error (:func:`~eadrl.envs.road.networks.check_sumo_accepts`).
+
+In YAML (``eadrl train --config my.yaml``)::
+
+    net_file: city.net.xml
+    route_file: city.rou.xml
+    route: "42"              # a trip id
+    begin_s: 25205
+    sumo_args: [--junction-taz]
 """
 
 from __future__ import annotations
 
+import re
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from eadrl.envs.common.config import EnvConfig, setting
 from eadrl.envs.road.networks import network_spec
@@ -26,10 +47,108 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "arrival": 20.0,
     "crash": 200.0,
 }
-ACTION_MODES: tuple[str, ...] = ("continuous", "meta")
+#: the action interfaces (the task's docstring): steering, meta actions, or acceleration and a lane offset
+ACTION_MODES: tuple[str, ...] = ("continuous", "meta", "lane")
 #: who drives the ego: the policy through the bicycle model, or SUMO's own driver models
 EGO_DRIVERS: tuple[str, ...] = ("bicycle", "sumo")
 META_ACTIONS: tuple[str, ...] = ("keep", "left", "right", "faster", "slower")
+#: SUMO options the task sets itself, so ``sumo_args`` may not (SUMO refuses an option given twice), with what sets
+#: them instead; a name ending in "." stands for every option it starts
+TASK_SUMO_OPTIONS: dict[str, str] = {
+    "net-file": "set net_file",
+    "route-files": "set route_file",
+    "configuration-file": "give the options of the .sumocfg one by one (its files as net_file, route_file, -a)",
+    "step-length": "set step_length_s",
+    "begin": "set begin_s",
+    "end": "the task runs SUMO step by step; set duration_s",
+    "seed": "the task seeds every episode: env.reset(seed=...)",
+    "load-state": "the task loads its own warm states (warmup_s, n_warm_states)",
+    "scale": "set traffic_scale",
+    "no-warnings": "set sumo_warnings",
+    "collision.": "the task needs its contact-only collisions kept in the simulation",
+    "time-to-teleport": "the task turns teleporting off",
+    "max-depart-delay": "the task's own setting",
+    "no-step-log": "the task's own setting",
+    "duration-log.disable": "the task's own setting",
+    "precision": "set by ssm_device",
+    "device.ssm.": "set ssm_device",
+    "remote-port": "the task connects to SUMO itself",
+    "num-clients": "the task connects to SUMO itself",
+    "save-configuration": "SUMO would only write its configuration and quit",
+    "save-template": "SUMO would only write a template and quit",
+    "save-schema": "SUMO would only write a schema and quit",
+    "help": "SUMO would only print its help",
+    "version": "SUMO would only print its version",
+}
+#: SUMO's other names of those options and of ``--additional-files``
+SUMO_OPTION_SYNONYMS: dict[str, str] = {
+    "n": "net-file",
+    "net": "net-file",
+    "r": "route-files",
+    "routes": "route-files",
+    "a": "additional-files",
+    "additional": "additional-files",
+    "c": "configuration-file",
+    "configuration": "configuration-file",
+    "b": "begin",
+    "e": "end",
+    "srand": "seed",
+    "W": "no-warnings",
+    "suppress-warnings": "no-warnings",
+    "no-duration-log": "duration-log.disable",
+    "device.ssm.knownveh": "device.ssm.explicit",
+    "C": "save-configuration",
+    "save-config": "save-configuration",
+    "?": "help",
+    "V": "version",
+}
+_OPTION = re.compile(r"--?([A-Za-z?][\w.\-]*)(=.*)?", re.DOTALL)
+
+
+def split_sumo_args(args: Any) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """``sumo_args`` checked and split into (further options, further additional files).
+
+    :param args: a string (split like a shell command line) or a sequence of strings (numbers are taken as text)
+    :raises ValueError: not strings, an option the task sets itself (naming the setting to use instead), or an
+        additional-files option without a file
+    """
+    if isinstance(args, str):
+        try:
+            tokens = shlex.split(args)
+        except ValueError as error:
+            raise ValueError(f"RoadConfig.sumo_args: cannot split {args!r} like a command line ({error})") from None
+    elif isinstance(args, list | tuple) and all(isinstance(a, str | int | float) and not isinstance(a, bool) for a in args):
+        tokens = [str(a) for a in args]
+    else:
+        raise ValueError(f"RoadConfig.sumo_args: expected SUMO options as a string or a list of strings, got {args!r}")
+    options: list[str] = []
+    additional: list[str] = []
+    k = 0
+    while k < len(tokens):
+        token = tokens[k]
+        match = _OPTION.fullmatch(token)
+        if match is None:  # a value
+            options.append(token)
+            k += 1
+            continue
+        name = SUMO_OPTION_SYNONYMS.get(match[1], match[1])
+        owned = next((key for key in TASK_SUMO_OPTIONS if name == key or (key.endswith(".") and name.startswith(key))), None)
+        if owned is not None:
+            raise ValueError(
+                f"RoadConfig.sumo_args: {token} is an option the task sets itself ({TASK_SUMO_OPTIONS[owned]}); "
+                f"options it owns: {', '.join('--' + key + ('*' if key.endswith('.') else '') for key in TASK_SUMO_OPTIONS)}"
+            )
+        if name == "additional-files":
+            value = match[2][1:] if match[2] else (tokens[k + 1] if k + 1 < len(tokens) else "")
+            files = [f.strip() for f in value.split(",") if f.strip()]
+            if not files or _OPTION.fullmatch(value):
+                raise ValueError(f"RoadConfig.sumo_args: {token} needs a file (or a comma-separated list of files)")
+            additional += files
+            k += 1 if match[2] else 2
+            continue
+        options.append(token)
+        k += 1
+    return tuple(options), tuple(additional)
 
 
 @dataclass(frozen=True)
@@ -38,10 +157,16 @@ class RoadConfig(EnvConfig):
 
     network: str = setting("highway", "bundled network: highway, bends, intersection_tls, intersection_priority, test_road")
     net_file: str = setting("", "a SUMO .net.xml to use instead of the bundled network (then route_file is needed too)")
-    route_file: str = setting("", "routes and flows (default: the bundled network's); the ego route is one of its routes")
-    route: str = setting("", "id of the ego's route in the route file (default: the bundled network's ego route)")
+    route_file: str = setting("", "the traffic: routes, vehicles, trips, flows (default: the bundled network's)")
+    route: str = setting(
+        "", "the ego's route: a <route>, <vehicle>, <trip> or <flow> id of route_file (default: the bundled network's)"
+    )
     scenario: str = setting("none", f"traffic scenario: {', '.join(SCENARIO_NAMES)}")
-    action_mode: str = setting("continuous", "'continuous' (acceleration, steering) or 'meta' (keep/left/right/faster/slower)")
+    action_mode: str = setting(
+        "continuous",
+        "'continuous' (acceleration, steering), 'meta' (keep/left/right/faster/slower) or 'lane' (acceleration, lateral "
+        "offset from the lane centre; the lane-centring law steers)",
+    )
     ego_driver: str = setting(
         "bicycle", "'bicycle' (the policy drives the bicycle model) or 'sumo' (SUMO's own driver models; actions ignored)"
     )
@@ -77,10 +202,22 @@ class RoadConfig(EnvConfig):
     gui: bool = setting(False, "open sumo-gui (TraCI backend and a display needed; render_mode='human' sets it)")
     sumo_warnings: bool = setting(False, "let SUMO print its warnings")
     cache_dir: str = setting("", "where warm states are cached (default: $EADRL_CACHE_DIR or ~/.cache/eadrl/road)")
+    begin_s: float = setting(
+        0.0, "SUMO begin time: the traffic warm-up, and so every episode, starts there (set it to the route file's "
+        "first departure when its traffic starts late)", "s", 0.0, 1e7,
+    )  # fmt: skip
+    sumo_args: tuple[str, ...] = setting(
+        (), "further SUMO options (a list, or one string split like a command line), e.g. --junction-taz; "
+        "-a FILE adds additional files to the task's; the options the task sets itself are refused",
+    )  # fmt: skip
     reward_weights: dict[str, float] = setting(DEFAULT_REWARD_WEIGHTS, "weight per named reward term")
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        split_sumo_args(self.sumo_args)  # validates
+        if not isinstance(self.sumo_args, tuple) or isinstance(self.sumo_args, str):
+            tokens = shlex.split(self.sumo_args) if isinstance(self.sumo_args, str) else [str(a) for a in self.sumo_args]
+            object.__setattr__(self, "sumo_args", tuple(tokens))  # one form: a tuple of strings
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"RoadConfig.action_mode: expected one of {ACTION_MODES}, got {self.action_mode!r}")
         if self.ego_driver not in EGO_DRIVERS:
@@ -101,6 +238,15 @@ class RoadConfig(EnvConfig):
             raise ValueError("RoadConfig: a custom net_file needs a route_file (with the ego route and the traffic)")
         if not self.net_file:
             network_spec(self.network)  # validates the name
+
+    def extra_sumo_args(self) -> tuple[str, ...]:
+        """``sumo_args`` without its additional files: the options to append to the task's own."""
+        return split_sumo_args(self.sumo_args)[0]
+
+    def additional_files(self) -> tuple[str, ...]:
+        """The additional files ``sumo_args`` names (``-a a.add.xml,b.add.xml``), to load after the bundled vehicle
+        types."""
+        return split_sumo_args(self.sumo_args)[1]
 
     def files(self) -> tuple[Path, Path, str]:
         """The net file, route file and ego route id this config names (not yet checked)."""
