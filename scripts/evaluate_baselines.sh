@@ -19,7 +19,7 @@ if [[ "$worlds" == "sea" || "$worlds" == "all" ]]; then
 fi
 if [[ "$worlds" == "road" || "$worlds" == "all" ]]; then
   for suite in road-highway road-bends road-intersections road-adverse; do
-    for policy in sumo idm-mobil; do
+    for policy in sumo idm-mobil keep-lane; do
       "$eadrl" evaluate --policy "$policy" --suite "$suite" --out "$out/$suite/$policy" --quiet
     done
   done

@@ -1,13 +1,14 @@
 """Classical road baselines: SUMO's own driver, and IDM + MOBIL driving the bicycle ego.
 
 * :class:`SumoDriver`: SUMO's driver models drive the ego (``ego_driver="sumo"``); the actions are ignored.
+* :class:`KeepLane`: keeps its lane and speed (``action_mode="lane"`` with zero commands), the naive reference.
 * :class:`IdmMobil`: the Intelligent Driver Model (Treiber, Hennecke & Helbing 2000) for the acceleration and MOBIL
   (Kesting, Treiber & Helbing 2007) for lane changes, steering the bicycle with the task's lane-centring law
   (:meth:`~eadrl.envs.road.task.RoadTask.lane_centring_steer_rad`), through the same continuous action as a policy.
 
 IdmMobil reads the task's public state (``neighbours``, ``signal_state``, ``junction_distance_m``, ``route``,
 ``bicycle``; near junctions also the SUMO sensing subscription of the ego, :func:`path_leader`), not the
-observations. :func:`idm_acceleration`, :func:`mobil_incentive` and :func:`curve_speed_m_s` are pure functions.
+observations. :func:`idm_acceleration` and :func:`mobil_incentive` are pure functions.
 """
 
 from __future__ import annotations
@@ -225,6 +226,26 @@ class SumoDriver(Policy):
 
     def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
         return np.zeros((np.shape(observations)[0], len(task.action_features)))
+
+
+class KeepLane(Policy):
+    """Keeps its lane and its speed: the naive reference a learned driver must beat.
+
+    Drives the task's ``lane`` action mode with zero commands: no acceleration (the speed it was inserted with) and
+    no lateral offset (the lane-centring law holds the lane, changing only where the route needs it); it neither
+    follows the car ahead nor stops at signals.
+    """
+
+    name = "keep-lane"
+    env_overrides: ClassVar[Mapping[str, Any]] = {"action_mode": "lane"}
+
+    def reset(self, task: NavigationTask) -> None:
+        mode = _road_task(task).config.action_mode
+        if mode != "lane":
+            raise ValueError(f"KeepLane needs a road env with action_mode='lane', got action_mode={mode!r}")
+
+    def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
+        return np.zeros((np.shape(observations)[0], 2))
 
 
 class IdmMobil(Policy):

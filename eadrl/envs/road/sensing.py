@@ -185,10 +185,19 @@ class Sensor:
         p.edge_index = k = route.locate(p.s_m)[0]
         edge = route.edges[k]
         n = route.n_lanes[edge]
+        if k > 0 and p.s_m < route.edge_start_s_m[k]:  # inside a junction: lanes of either edge
+            n = max(n, route.n_lanes[route.edges[k - 1]])
         p.lane_width_m = route.lane_width_m[edge]
         self._lane_position = position = route.lane_of(p.s_m, p.route_lateral_m)
-        p.lane_index = min(max(round(position), 0), n - 1)
-        p.lateral_offset_m = (position - p.lane_index) * p.lane_width_m
+        if k > 0 and p.s_m < route.edge_start_s_m[k]:
+            # inside a junction the lanes run parallel to the reference line (its lane index goes from the lane it
+            # leaves to the lane it enters): count whole lane widths from the line, continuous at both ends
+            shift = round(p.route_lateral_m / p.lane_width_m)
+            p.lane_index = min(max(round(route.at(route.lane_position_list, p.s_m)) + shift, 0), n - 1)
+            p.lateral_offset_m = p.route_lateral_m - shift * p.lane_width_m
+        else:
+            p.lane_index = min(max(round(position), 0), n - 1)
+            p.lateral_offset_m = (position - p.lane_index) * p.lane_width_m
         p.lanes_left, p.lanes_right = float(n - 1 - p.lane_index), float(p.lane_index)
         p.route_lane_change, p.route_lane_distance_m = route.lane_guidance(k, p.lane_index, p.s_m)
 

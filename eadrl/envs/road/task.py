@@ -20,7 +20,10 @@ smaller of the mechanical stop and the tyres' lateral-acceleration limit). ``act
 left, right, faster, slower (highway-env's ``DiscreteMetaAction``), carried out by a lane-centring and
 speed-holding controller through the same bicycle model; it follows the route by itself (it changes towards the
 lanes the route goes on from, :attr:`~eadrl.envs.road.sensing.Perception.route_lane_change`) and slows for the
-bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed_m_s`).
+bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed_m_s`). ``action_mode="lane"``
+(SMARTS's lane-with-continuous-speed idea, continuous): ``a[0]`` the acceleration as above, ``a[1]`` a lateral
+offset from the centre of the ego's lane (in :data:`LANE_ACTION_OFFSET` lane widths, positive left), which the same
+lane-centring law steers to; the route's lane changes are made by themselves as in the meta mode.
 
 Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
 centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
@@ -63,10 +66,20 @@ from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
 from eadrl.envs.road.crash import OFF_ROAD
-from eadrl.envs.road.networks import EGO_VTYPE, VTYPE_FILE, check_sumo_file, read_routes
-from eadrl.envs.road.route import STEP_M, LaneInfo, RouteGeometry, lane_table
+from eadrl.envs.road.networks import (
+    EGO_VTYPE,
+    VTYPE_FILE,
+    check_sumo_accepts,
+    check_sumo_file,
+    ego_route_edges,
+    traffic_window_problem,
+)
+from eadrl.envs.road.route import STEP_M, LaneInfo, RouteGeometry, curve_speed_m_s, lane_table
 from eadrl.envs.road.scenarios import Scenario, scenario_choices
 from eadrl.envs.road.sensing import (
+    ADVISORY_DECEL_M_S2,
+    ADVISORY_LATERAL_ACCEL_M_S2,
+    ADVISORY_REACH_M,
     EGO_ID,
     NEIGHBOUR_SLOTS,
     SENSING_RANGE_M,
@@ -75,7 +88,14 @@ from eadrl.envs.road.sensing import (
     Perception,
     Sensor,
 )
-from eadrl.envs.road.simulation import SUMO_OPTIONS, SumoSession, save_warm_states, sumo_errors, warm_state_paths
+from eadrl.envs.road.simulation import (
+    SUMO_OPTIONS,
+    SumoSession,
+    cache_root,
+    save_warm_states,
+    sumo_errors,
+    warm_state_paths,
+)
 
 EGO_ROUTE_ID = "eadrl_ego_route"
 #: nearest cars of the observation
@@ -86,11 +106,16 @@ META_LATERAL_OMEGA_RAD_S, META_LATERAL_DAMPING, META_SPEED_GAIN_1_S, META_LATERA
 #: gain of the speed loop above the wanted speed (time constant 0.5 s: the advisory speed for a turn already leaves
 #: the braking distance at 2 m/s^2, so it must be tracked closely) [1/s]
 META_BRAKE_GAIN_1_S = 2.0
+#: the speed loop aims at the advisory speed this far ahead in time, its lag when braking [s]
+META_SPEED_LEAD_S = 1.0 / META_BRAKE_GAIN_1_S
 #: the meta controller changes towards the route's lanes once the lane it is in leaves the route within this
 #: distance, or within this time at its speed (our choice: a lane change takes about 4 s) [m], [s]
 ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S = 150.0, 10.0
 #: the meta controller starts a lane change only when within this distance of its target lane's centre [m]
 SETTLED_OFFSET_M = 0.6
+#: lane widths the ``lane`` action mode's lateral command of 1 asks for: past the lane line, so that a command held
+#: at +-1 carries the ego into the next lane and on (our choice)
+LANE_ACTION_OFFSET = 0.7
 #: distance cap of the route-guidance feature [m]
 GUIDANCE_RANGE_M = 500.0
 
@@ -111,16 +136,20 @@ class RoadTask(NavigationTask):
         self.net_file = check_sumo_file(net_file, "net", "net_file")
         self.route_file = check_sumo_file(route_file, "routes", "route_file")
         check_sumo_file(VTYPE_FILE, "additional", "vehicle types")
-        routes = read_routes(self.route_file)
-        if not route_id:
-            names = ", ".join(sorted(routes))
-            raise ValueError(f"RoadConfig.route: name the ego's route in {self.route_file}; routes there: {names}")
-        if route_id not in routes:
-            raise ValueError(
-                f"route {route_id!r} is not in {self.route_file}; routes there: {', '.join(sorted(routes)) or 'none'}"
-            )
+        self.additional_files = (VTYPE_FILE, *(Path(f) for f in cfg.additional_files()))
+        check_sumo_accepts(
+            self.net_file,
+            self.route_file,
+            self.additional_files,
+            cfg.extra_sumo_args(),
+            cfg.begin_s,
+            cache_root(cfg.cache_dir),
+        )
+        problem = traffic_window_problem(self.route_file, cfg.begin_s, cfg.warmup_s)
+        if problem and cfg.traffic_scale > 0:
+            warnings.warn(problem, stacklevel=2)
         self.route_id = route_id
-        self.route = RouteGeometry(self.net_file, routes[route_id])
+        self.route = RouteGeometry(self.net_file, ego_route_edges(self.net_file, self.route_file, route_id))
         self.lanes: dict[str, LaneInfo] = lane_table(self.net_file)
         self.scenario_choices = scenario_choices(cfg.scenario, self.route)
         self.params = BicycleParams(
@@ -136,11 +165,17 @@ class RoadTask(NavigationTask):
         self.substeps = round(cfg.decision_interval_s / cfg.step_length_s)
         #: SUMO's driver models drive the ego (``ego_driver="sumo"``)
         self.sumo_drives = cfg.ego_driver == "sumo"
+        accel = Feature("acceleration", "1", -1.0, 1.0, f"-1 full braking ({cfg.max_decel_m_s2} m/s^2), +1 full throttle")
         if cfg.action_mode == "meta":
             self.action_features = (Feature("meta_action", "1", 0.0, 4.0, "0 keep, 1 left, 2 right, 3 faster, 4 slower"),)
+        elif cfg.action_mode == "lane":
+            self.action_features = (
+                accel,
+                Feature("lane_offset", "1", -1.0, 1.0, f"aim {LANE_ACTION_OFFSET:g} lane widths times this left of the lane"),
+            )
         else:
             self.action_features = (
-                Feature("acceleration", "1", -1.0, 1.0, f"-1 full braking ({cfg.max_decel_m_s2} m/s^2), +1 full throttle"),
+                accel,
                 Feature("steering", "1", -1.0, 1.0, "fraction of the steering limit at the current speed, positive left"),
             )
         self._action_columns = tuple(f"action_{f.name}" for f in self.action_features)
@@ -291,7 +326,7 @@ class RoadTask(NavigationTask):
             "-r",
             str(self.route_file),
             "-a",
-            str(VTYPE_FILE),
+            ",".join(str(f) for f in self.additional_files),
             "--step-length",
             f"{cfg.step_length_s:g}",
             *SUMO_OPTIONS,
@@ -318,24 +353,20 @@ class RoadTask(NavigationTask):
                 "--precision",
                 "6",
             ]
-        return args
+        return [*args, *cfg.extra_sumo_args()]
 
     def warm_states(self, scale: float) -> list[Path]:
         """The cached warm traffic states for traffic ``scale``, built on first use (a few tenths of a second)."""
         cfg = self.config
         paths = self._warm_paths.get(scale)
         if paths is None:
-            settings = (scale, cfg.step_length_s, cfg.warmup_s, cfg.n_warm_states, SUMO_OPTIONS)
-            paths = warm_state_paths((self.net_file, self.route_file, VTYPE_FILE), settings, cfg.cache_dir, cfg.n_warm_states)
+            settings = (scale, cfg.step_length_s, cfg.warmup_s, cfg.n_warm_states, SUMO_OPTIONS, cfg.begin_s, cfg.sumo_args)
+            files = (self.net_file, self.route_file, *self.additional_files)
+            paths = warm_state_paths(files, settings, cfg.cache_dir, cfg.n_warm_states)
             self._warm_paths[scale] = paths
         if not all(p.is_file() for p in paths):
-            running = save_warm_states(self.session, self.sumo_args(scale, seed=0), paths, cfg.warmup_s)
-            if running == 0 and scale > 0.0:
-                warnings.warn(
-                    f"no traffic is running {cfg.warmup_s:g} s into {self.route_file}: every episode will have the ego "
-                    "alone (do the route file's departures start later? set begin_s)",
-                    stacklevel=2,
-                )
+            args = [*self.sumo_args(scale, seed=0), "--begin", f"{cfg.begin_s:g}"]
+            save_warm_states(self.session, args, paths, cfg.begin_s + cfg.warmup_s)
         return paths
 
     # ------------------------------------------------------------------ episode
@@ -534,11 +565,29 @@ class RoadTask(NavigationTask):
     def _commands(self, action: list[float]) -> tuple[float, float]:
         """Acceleration [m/s^2] and steering angle [rad] commands of a normalised action."""
         cfg, b = self.config, self.bicycle
+        if cfg.action_mode == "meta":
+            return self._meta_commands(round((action[0] + 1.0) * 2.0), b.speed_m_s)
+        throttle, lateral = action
+        accel = throttle * (cfg.max_accel_m_s2 if throttle >= 0.0 else cfg.max_decel_m_s2)
         if cfg.action_mode == "continuous":
-            throttle, steering = action
-            accel = throttle * (cfg.max_accel_m_s2 if throttle >= 0.0 else cfg.max_decel_m_s2)
-            return accel, steering * b.steer_limit_rad(b.speed_m_s)
-        return self._meta_commands(round((action[0] + 1.0) * 2.0), b.speed_m_s)
+            return accel, lateral * b.steer_limit_rad(b.speed_m_s)
+        return accel, self._lane_action_steer_rad(lateral)
+
+    def _lane_action_steer_rad(self, lateral: float) -> float:
+        """Steering of ``action_mode="lane"``: the lane-centring law towards ``lateral`` x :data:`LANE_ACTION_OFFSET`
+        lane widths left of the centre of the lane the ego is in (held through a junction), changed by itself one lane
+        towards the route's lanes where the ego's lane leaves the route soon (as the meta controller does); holding
+        +-1 moves the ego across lane after lane."""
+        self._follow_target_lane()
+        p, route = self.perception, self.route
+        if self.s_m >= route.edge_start_s_m[p.edge_index]:  # on an edge: the lane it is in, towards the route
+            self.target_lane = p.lane_index
+            change, left_m = p.route_lane_change, p.route_lane_distance_m
+            if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * p.speed_m_s):
+                n_lanes = route.n_lanes[route.edges[p.edge_index]]
+                self.target_lane = min(max(self.target_lane + (1 if change > 0 else -1), 0), n_lanes - 1)
+        shift = lateral * LANE_ACTION_OFFSET * p.lane_width_m
+        return self._steer_to_path(lambda s: self._target_offset_m(s) + shift)
 
     def _meta_commands(self, meta: int, speed: float) -> tuple[float, float]:
         """Controller of the meta actions: lane centring on the target lane (:meth:`_steer_to_path`), changing by
@@ -560,7 +609,11 @@ class RoadTask(NavigationTask):
             change, left_m = route.lane_guidance(k, self.target_lane, self.s_m)
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * speed):
                 self.target_lane += 1 if change > 0 else -1
-        wanted = min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1, self.perception.advisory_speed_m_s)
+        # the advisory speed half a second ahead: the speed loop's lag
+        advisory = curve_speed_m_s(
+            route, self.s_m + speed * META_SPEED_LEAD_S, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M
+        )
+        wanted = min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1, advisory)
         gain = META_SPEED_GAIN_1_S if speed <= wanted else META_BRAKE_GAIN_1_S
         return gain * (wanted - speed), self._steer_to_path(self._target_offset_m)
 

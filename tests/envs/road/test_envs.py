@@ -160,7 +160,7 @@ def test_bad_input(tmp_path: Path) -> None:
     routes = SUMO_NETS_DIR / "highway.rou.xml"
     with pytest.raises(ValueError, match=r"net_file: .* is not well-formed XML"):
         RoadTask({"net_file": str(broken), "route_file": str(routes)})
-    with pytest.raises(ValueError, match=r"route 'ramp' is not in .*highway.rou.xml; routes there: main"):
+    with pytest.raises(ValueError, match=r"'ramp' is not an id in route_file .*highway.rou.xml.*routes: main; flows: traffic"):
         RoadTask({"route": "ramp"})
     with pytest.raises(ValueError, match="unknown scenario 'fog'"):
         RoadTask({"scenario": "fog"})
@@ -217,15 +217,12 @@ def test_a_file_sumo_rejects_raises_and_frees_the_process(tmp_path: Path) -> Non
     routes.write_text('<routes><route id="main" edges="entry main"/><route id="bad" edges="entry nowhere"/></routes>')
     net = SUMO_NETS_DIR / "highway.net.xml"
     config = {"net_file": str(net), "route_file": str(routes), "cache_dir": str(tmp_path)}
-    with pytest.raises(ValueError, match="name the ego's route"):
-        RoadTask(config)
-    broken = RoadTask({**config, "route": "main"})
-    with pytest.raises(RuntimeError, match="SUMO could not load the simulation: The edge 'nowhere'"):
-        broken.reset(np.random.default_rng(0))
-    working = RoadTask({"network": "highway"})  # the failed session holds no claim on libsumo
+    # SUMO itself checks the files in a subprocess when the task is built (libsumo would crash the process)
+    with pytest.raises(ValueError, match=r"(?s)SUMO does not accept route_file '.*broken.rou.xml'.*The edge 'nowhere'"):
+        RoadTask({**config, "route": "main"})
+    working = RoadTask({"network": "highway"})  # the failed task holds no claim on libsumo
     try:
         working.reset(np.random.default_rng(0))
         assert working.api.vehicle.getIDCount() > 0
     finally:
         working.close()
-        broken.close()
