@@ -19,8 +19,11 @@ A row is one controlled vehicle's episode. Sea rows (:data:`SEA_METRICS`):
 
 Road rows (:data:`ROAD_METRICS`): ``arrived``, ``crash``, ``off_road``, ``timeout``; ``crash_type`` (one of
 :data:`~eadrl.envs.road.crash.CRASH_TYPES`, empty without a crash; the aggregates give a crash rate per type);
-``ttc_exposure_s``: time with a time to collision to the leader below :data:`TTC_EXPOSURE_THRESHOLD_S` (the time
-exposed TTC of Minderhoud & Bovy 2001 at FHWA SSAM's 1.5 s); ``min_gap_m`` (NaN if no leader was ever in range);
+``ttc_exposure_s``: time with a time to collision to the leader, or to crossing or oncoming traffic, below
+:data:`TTC_EXPOSURE_THRESHOLD_S` (the time exposed TTC of Minderhoud & Bovy 2001 at FHWA SSAM's 1.5 s);
+``min_ttc_<kind>_s`` for the lead, follow, crossing and oncoming conflicts and ``min_pet_s``, the episode's least
+post-encroachment time (:mod:`eadrl.envs.road.conflicts`; NaN when there was none); ``min_gap_m`` (NaN if no
+leader was ever in range);
 ``lateral_error_rms_m`` (from the lane centre), ``mean_speed_m_s``, ``yaw_rate_rms_rad_s``, ``jerk_rms_m_s3``.
 Both worlds also have ``return`` and ``length_steps``.
 """
@@ -48,9 +51,12 @@ SEA_METRICS: tuple[str, ...] = (
     "time_to_arrive_s",
 )  # fmt: skip
 ROAD_METRICS: tuple[str, ...] = (
-    "return", "length_steps", "arrived", "crash", "off_road", "timeout", "ttc_exposure_s", "min_gap_m",
+    "return", "length_steps", "arrived", "crash", "off_road", "timeout", "ttc_exposure_s", "min_ttc_lead_s",
+    "min_ttc_follow_s", "min_ttc_crossing_s", "min_ttc_oncoming_s", "min_pet_s", "min_gap_m",
     "lateral_error_rms_m", "mean_speed_m_s", "yaw_rate_rms_rad_s", "jerk_rms_m_s3",
 )  # fmt: skip
+#: the conflict kinds whose TTC counts towards ``ttc_exposure_s`` (trace columns)
+_EXPOSURE_COLUMNS = ("lead_ttc_s", "crossing_ttc_s", "oncoming_ttc_s")
 METRICS: dict[str, tuple[str, ...]] = {"sea": SEA_METRICS, "road": ROAD_METRICS}
 
 
@@ -106,8 +112,13 @@ def road_episode_row(episode: dict[str, Any], steps: Sequence[dict[str, Any]], d
     :param decision_interval_s: simulated time per trace row [s]
     """
     reason = str(episode["termination_reason"])
-    exposed = sum(1 for row in steps if row["lead_ttc_s"] < TTC_EXPOSURE_THRESHOLD_S)
+    exposed = sum(1 for row in steps if min(row.get(c, math.inf) for c in _EXPOSURE_COLUMNS) < TTC_EXPOSURE_THRESHOLD_S)
     min_gap = episode["min_gap_m"]
+    conflicts = {
+        name: value if math.isfinite(value) else math.nan
+        for name in ("min_ttc_lead_s", "min_ttc_follow_s", "min_ttc_crossing_s", "min_ttc_oncoming_s", "min_pet_s")
+        for value in (float(episode.get(name, math.inf)),)
+    }
     return {
         "return": episode["return"],
         "length_steps": episode["length_steps"],
@@ -115,6 +126,7 @@ def road_episode_row(episode: dict[str, Any], steps: Sequence[dict[str, Any]], d
         **_reasons(reason, ("arrived", "crash", "off_road", "timeout")),
         "crash_type": episode["crash_type"] or "",
         "ttc_exposure_s": exposed * decision_interval_s,
+        **conflicts,
         "min_gap_m": min_gap if math.isfinite(min_gap) else math.nan,
         "lateral_error_rms_m": _rms(steps, "lateral_offset_m"),
         "mean_speed_m_s": episode["mean_speed_m_s"],
