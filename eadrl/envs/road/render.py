@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -18,13 +18,46 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 from shapely.geometry import LineString
 
-from eadrl.envs.road.route import load_net
-from eadrl.envs.road.scenarios import ADVERSARY
-
-if TYPE_CHECKING:
-    from eadrl.envs.road.task import RoadTask
+from eadrl.envs.road.bicycle import KinematicBicycle
+from eadrl.envs.road.route import RouteGeometry, load_net
+from eadrl.envs.road.scenarios import ADVERSARY, Scenario
 
 _SIGNAL_NAMES = ("none", "green", "yellow", "red")
+
+
+class RenderSource(Protocol):
+    """What the top view reads of the task it draws (:class:`~eadrl.envs.road.task.RoadTask` is one).
+
+    A ``signal_state`` attribute (0 none, 1 green, 2 yellow, 3 red), if the task has one, goes into the title.
+    """
+
+    @property
+    def api(self) -> Any:
+        """The running simulation's SUMO API (libsumo or a TraCI connection), None before the first reset."""
+
+    @property
+    def bicycle(self) -> KinematicBicycle:
+        """The ego's motion model (pose and speed)."""
+
+    @property
+    def route(self) -> RouteGeometry:
+        """The ego's route (drawn dashed)."""
+
+    @property
+    def net_file(self) -> str | Path:
+        """The network's ``.net.xml``."""
+
+    @property
+    def ego_id(self) -> str:
+        """SUMO id of the ego."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The episode's scenario (its name goes into the title)."""
+
+    @property
+    def time_s(self) -> float:
+        """Episode time [s]."""
 
 
 @functools.lru_cache(maxsize=8)
@@ -53,7 +86,7 @@ def car_outline(
     return np.column_stack((front_x_m + forward * c - left * s, front_y_m + forward * s + left * c))
 
 
-def render_top_view(task: RoadTask, size_px: int = 640, window_m: float = 160.0) -> NDArray[np.uint8]:
+def render_top_view(task: RenderSource, size_px: int = 640, window_m: float = 160.0) -> NDArray[np.uint8]:
     """Draw the current scene of ``task`` around the ego as an (H, W, 3) uint8 image."""
     figure = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
     canvas = FigureCanvasAgg(figure)
@@ -87,7 +120,8 @@ def render_top_view(task: RoadTask, size_px: int = 640, window_m: float = 160.0)
     axes.set_aspect("equal")
     axes.set_xlabel("x (east) [m]")
     axes.set_ylabel("y (north) [m]")
-    signal = _SIGNAL_NAMES[int(task.signal_state)] if hasattr(task, "signal_state") else "none"
+    code = getattr(task, "signal_state", None)
+    signal = _SIGNAL_NAMES[int(code)] if code is not None else "none"
     axes.set_title(f"{task.scenario.name}  t = {task.time_s:.1f} s  v = {b.speed_m_s:.1f} m/s  signal {signal}", fontsize=9)
     figure.tight_layout()
     canvas.draw()

@@ -5,33 +5,93 @@ vehicle (id ``adversary``) has SUMO's safety checks and lane changing turned off
 really cuts in, brakes or runs the light; every number that shapes the danger is drawn from the episode's seeded
 generator, so a seed gives the same scenario again.
 
-* ``cut_in``: a faster car in an adjacent lane overtakes and changes into the ego's lane 3-10 m ahead, then slows.
-* ``hard_braking``: a leader 15-35 m ahead brakes at 6-8 m/s^2 to a standstill after 1-4 s.
+The adversary stays physical: its speed mode keeps SUMO's limits on acceleration and deceleration (speed mode
+38: all checks off but bits 1 and 2, TraCI ``Change_Vehicle_State``), so a speed command is reached at the vehicle
+type's ``accel`` / ``decel`` (``sumo_nets/vtypes.add.xml``: car 2.6 / 4.5 m/s^2); the hard-braking leader raises its
+own ``decel`` to the drawn 6-8 m/s^2, within its type's ``emergencyDecel`` (9 m/s^2). Its lane change is a jump of a
+lane width in one step unless SUMO runs with ``--lanechange.duration`` (continuous lane changes, for every vehicle;
+SUMO's ``maxSpeedLat``, 1 m/s by default, then bounds the lateral speed).
+
+* ``cut_in``: a faster car in an adjacent lane overtakes and changes into the ego's lane 3-10 m ahead, braking at
+  3-4.5 m/s^2 to 70-95 % of the ego's speed as it changes.
+* ``hard_braking``: a leader 15-35 m ahead brakes at 6-8 m/s^2 to a standstill after 1-4 s, stands 5 s, drives on.
 * ``red_light_runner``: at the first signalised junction ahead, the ego's approach gets green and a cross-traffic
-  car ignores its red light, timed to reach the junction with the ego.
+  car ignores its red light. Its speed is adjusted every step (within its limits and 0.3-1.6 times its lane's
+  limit) so that its front bumper reaches the conflict point -- where its path crosses the line the ego drives
+  on, the ego's reference line shifted to the ego's lateral position -- 0-0.3 s before the ego's front bumper if
+  the ego holds its speed, until it is committed (2 s before the conflict point); then it holds its speed, so an
+  ego that brakes in time lets it pass, and one that does not hits its side or is hit at its front corner.
 * ``slow_truck_bend``: a truck at 6-11 m/s in the ego's lane at the start of the next bend.
 * ``dense``: 2.5 times the network's traffic.
 
 ``adverse`` draws one of the five per episode (among those the route supports).
+
+Limit (straddling ego): without SUMO's sublane model every SUMO vehicle occupies exactly one lane, and the freely
+moved ego is mapped onto one lane too (the one ``moveToXY`` matches its front bumper to). An ego over a lane line
+therefore does not exist for SUMO's drivers in the other lane: they neither brake for it nor avoid it, and may drive
+into its side. The task still sees such contacts (footprint overlap) and types them. What would lift it: the
+sublane model (``--lateral-resolution``, e.g. 0.8 m), in which vehicles occupy the sublanes they cover, at about 5
+times the cost per step (road.md sec. 2.3; 8 times in a check on the highway network). Continuous lane changing
+(``--lanechange.duration``) lifts it only in part: SUMO then also gives the ego a "shadow" in the lane its body
+reaches into, and a faster follower in that lane braked for an ego driving on the lane line in 7 of 11 seeded
+highway episodes (0 of 11 without the option) and drove into it in the others.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+import math
+from pathlib import Path
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
+from shapely.geometry import LineString, Point
 
 from eadrl.envs.road.networks import CAR_VTYPE, TRUCK_VTYPE
 from eadrl.envs.road.route import RouteGeometry, load_net
 
-if TYPE_CHECKING:
-    from eadrl.envs.road.task import RoadTask
-
 ADVERSARY = "adversary"
-#: speed mode with every check off, lane-change mode with no own changes (TraCI docs, Change_Vehicle_State)
-_ALL_CHECKS_OFF, _DEFAULT_SPEED_MODE, _NO_LANE_CHANGES, _DEFAULT_LANE_CHANGE_MODE = 32, 31, 0, 1621
+#: speed mode of a scripted adversary: every check off (32) but "regard maximum acceleration" (bit 1, 2) and "regard
+#: maximum deceleration" (bit 2, 4); SUMO's default speed mode; lane-change modes: no own changes, SUMO's default
+#: (TraCI docs, Change_Vehicle_State)
+_SCRIPTED_SPEED_MODE, _DEFAULT_SPEED_MODE, _NO_LANE_CHANGES, _DEFAULT_LANE_CHANGE_MODE = 32 | 2 | 4, 31, 0, 1621
 #: curvature above which the route counts as bending (radius under 1.5 km) [1/m]
 BEND_CURVATURE_1_M = 1.0 / 1500.0
+
+
+class ScenarioHost(Protocol):
+    """What a scenario reads of the task it runs in (:class:`~eadrl.envs.road.task.RoadTask` is one)."""
+
+    @property
+    def api(self) -> Any:
+        """The running simulation's SUMO API (the libsumo module or a TraCI connection)."""
+
+    @property
+    def route(self) -> RouteGeometry:
+        """The ego's route."""
+
+    @property
+    def net_file(self) -> str | Path:
+        """The network's ``.net.xml``."""
+
+    @property
+    def ego_id(self) -> str:
+        """SUMO id of the ego."""
+
+    @property
+    def s_m(self) -> float:
+        """Arc length of the ego's front bumper along the route [m]."""
+
+    @property
+    def lane_index(self) -> int:
+        """Lane index of the ego on its edge (0 = rightmost)."""
+
+    @property
+    def speed_m_s(self) -> float:
+        """Ego speed [m/s]."""
+
+    @property
+    def time_s(self) -> float:
+        """Episode time [s]."""
 
 
 class Scenario:
@@ -45,10 +105,10 @@ class Scenario:
         """Why ``route`` cannot host this scenario, or "" if it can."""
         return ""
 
-    def setup(self, task: RoadTask, rng: np.random.Generator) -> None:
+    def setup(self, task: ScenarioHost, rng: np.random.Generator) -> None:
         """Place the scripted vehicles (called once the ego is on the road)."""
 
-    def update(self, task: RoadTask) -> None:
+    def update(self, task: ScenarioHost) -> None:
         """Trigger manoeuvres (called before every SUMO step, with the task's state of the last step)."""
 
 
@@ -57,7 +117,7 @@ class Dense(Scenario):
     traffic_scale = 2.5
 
 
-def _clear(task: RoadTask, lane_id: str, lo_m: float, hi_m: float) -> None:
+def _clear(task: ScenarioHost, lane_id: str, lo_m: float, hi_m: float) -> None:
     """Remove the vehicles (other than the ego) overlapping positions [lo, hi] of a lane."""
     vehicle = task.api.vehicle
     for vid in task.api.lane.getLastStepVehicleIDs(lane_id):
@@ -69,7 +129,7 @@ def _clear(task: RoadTask, lane_id: str, lo_m: float, hi_m: float) -> None:
 
 
 def _spawn(
-    task: RoadTask,
+    task: ScenarioHost,
     edges: tuple[str, ...],
     type_id: str,
     lane_index: int,
@@ -79,7 +139,7 @@ def _spawn(
 ) -> None:
     """Insert the adversary now on ``edges[0]`` at a lane position, driving ``speed_m_s``.
 
-    :param free: turn its safety checks and lane changes off
+    :param free: turn its safety checks (but not its acceleration and deceleration limits) and lane changes off
     """
     api = task.api
     lane_id = f"{edges[0]}_{lane_index}"
@@ -97,20 +157,35 @@ def _spawn(
     api.vehicle.moveTo(ADVERSARY, lane_id, position)
     api.vehicle.setLaneChangeMode(ADVERSARY, _NO_LANE_CHANGES)
     if free:
-        api.vehicle.setSpeedMode(ADVERSARY, _ALL_CHECKS_OFF)
+        api.vehicle.setSpeedMode(ADVERSARY, _SCRIPTED_SPEED_MODE)
     api.vehicle.setSpeed(ADVERSARY, speed_m_s)
 
 
-def _release(task: RoadTask) -> None:
-    """Hand the adversary back to SUMO's driver model."""
+def _brake_at(task: ScenarioHost, type_id: str, decel_m_s2: float, speed_m_s: float) -> float:
+    """Slow the adversary to ``speed_m_s`` at ``decel_m_s2`` (capped by its type's emergency deceleration).
+
+    With the scripted speed mode SUMO brakes at the vehicle's own ``decel``: it is set to the wanted value.
+
+    :return: the deceleration used [m/s^2]
+    """
+    vehicle = task.api.vehicle
+    decel = min(decel_m_s2, float(task.api.vehicletype.getEmergencyDecel(type_id)))
+    vehicle.setDecel(ADVERSARY, decel)
+    vehicle.setSpeed(ADVERSARY, speed_m_s)
+    return decel
+
+
+def _release(task: ScenarioHost, type_id: str) -> None:
+    """Hand the adversary back to SUMO's driver model (with its type's deceleration)."""
     api = task.api
     if ADVERSARY in api.vehicle.getIDList():
+        api.vehicle.setDecel(ADVERSARY, float(api.vehicletype.getDecel(type_id)))
         api.vehicle.setSpeedMode(ADVERSARY, _DEFAULT_SPEED_MODE)
         api.vehicle.setLaneChangeMode(ADVERSARY, _DEFAULT_LANE_CHANGE_MODE)
         api.vehicle.setSpeed(ADVERSARY, -1.0)
 
 
-def _ego_place(task: RoadTask) -> tuple[int, str, float]:
+def _ego_place(task: ScenarioHost) -> tuple[int, str, float]:
     """Route edge index, edge id and position along it [m] of the ego's front bumper."""
     edge_index, position = task.route.locate(task.s_m)
     return edge_index, task.route.edges[edge_index], position
@@ -118,11 +193,13 @@ def _ego_place(task: RoadTask) -> tuple[int, str, float]:
 
 class CutIn(Scenario):
     name = "cut_in"
+    #: how long SUMO keeps trying the lane change [s] (longer than a continuous lane change takes)
+    change_request_s: ClassVar[float] = 10.0
 
     def supports(self, route: RouteGeometry) -> str:
         return "" if route.n_lanes[route.edges[0]] >= 2 else "a cut-in needs at least two lanes on the route's first edge"
 
-    def setup(self, task: RoadTask, rng: np.random.Generator) -> None:
+    def setup(self, task: ScenarioHost, rng: np.random.Generator) -> None:
         edge_index, edge, position = _ego_place(task)
         lane = task.lane_index
         sides = [lane + d for d in (1, -1) if 0 <= lane + d < task.route.n_lanes[edge]]
@@ -132,13 +209,15 @@ class CutIn(Scenario):
         self.after_speed_factor = float(rng.uniform(0.7, 0.95))
         speed = task.speed_m_s + float(rng.uniform(3.0, 6.0))
         start = position - float(rng.uniform(5.0, 15.0))
+        #: deceleration of the braking that starts with the lane change (up to the car's ``decel``) [m/s^2]
+        self.decel_m_s2 = min(float(rng.uniform(3.0, 4.5)), float(task.api.vehicletype.getDecel(CAR_VTYPE)))
         _clear(task, f"{edge}_{self.from_lane}", start - 10.0, start + 80.0)
         _spawn(task, task.route.edges[edge_index:], CAR_VTYPE, self.from_lane, start, speed)
         self.deadline_s = task.time_s + 15.0
         self.done = False
         self._hint = -1
 
-    def update(self, task: RoadTask) -> None:
+    def update(self, task: ScenarioHost) -> None:
         if self.done or ADVERSARY not in task.api.vehicle.getIDList():
             return
         vehicle = task.api.vehicle
@@ -146,18 +225,18 @@ class CutIn(Scenario):
         s_adv, _, self._hint = task.route.project(x, y, self._hint)
         gap = s_adv - vehicle.getLength(ADVERSARY) - task.s_m
         if gap >= self.gap_m and vehicle.getLaneIndex(ADVERSARY) == self.from_lane:
-            vehicle.changeLane(ADVERSARY, self.to_lane, 2.0)
-            vehicle.setSpeed(ADVERSARY, max(task.speed_m_s * self.after_speed_factor, 1.0))
+            vehicle.changeLane(ADVERSARY, self.to_lane, self.change_request_s)
+            _brake_at(task, CAR_VTYPE, self.decel_m_s2, max(task.speed_m_s * self.after_speed_factor, 1.0))
             self.done = True
         elif task.time_s > self.deadline_s:
-            _release(task)
+            _release(task, CAR_VTYPE)
             self.done = True
 
 
 class HardBraking(Scenario):
     name = "hard_braking"
 
-    def setup(self, task: RoadTask, rng: np.random.Generator) -> None:
+    def setup(self, task: ScenarioHost, rng: np.random.Generator) -> None:
         edge_index, edge, position = _ego_place(task)
         gap = float(rng.uniform(15.0, 35.0))
         front = position + gap + 4.5  # a 4.5 m car
@@ -169,36 +248,52 @@ class HardBraking(Scenario):
         self.release_time_s = np.inf
         self.braking = False
 
-    def update(self, task: RoadTask) -> None:
+    def update(self, task: ScenarioHost) -> None:
         if ADVERSARY not in task.api.vehicle.getIDList():
             return
         if not self.braking and task.time_s >= self.brake_time_s:
             speed = task.api.vehicle.getSpeed(ADVERSARY)
-            task.api.vehicle.slowDown(ADVERSARY, 0.0, max(speed / self.decel_m_s2, 0.1))
+            self.decel_m_s2 = _brake_at(task, CAR_VTYPE, self.decel_m_s2, 0.0)
             self.braking = True
             self.release_time_s = task.time_s + speed / self.decel_m_s2 + 5.0  # stands 5 s, then drives on
         elif self.braking and task.time_s >= self.release_time_s:
-            _release(task)
+            _release(task, CAR_VTYPE)
             self.release_time_s = np.inf
 
 
 class RedLightRunner(Scenario):
     name = "red_light_runner"
+    #: the runner stops adapting its speed this long before its front bumper reaches the conflict point [s]
+    commit_s: ClassVar[float] = 2.0
+    #: range of the runner's speed while it times its arrival, as multiples of its lane's speed limit
+    speed_range: ClassVar[tuple[float, float]] = (0.3, 1.6)
 
     def supports(self, route: RouteGeometry) -> str:
         return "" if any(j.tls for j in route.junctions) else "a red-light runner needs a signalised junction on the route"
 
-    def setup(self, task: RoadTask, rng: np.random.Generator) -> None:
+    def setup(self, task: ScenarioHost, rng: np.random.Generator) -> None:
         route = task.route
         ahead = [j for j in route.junctions if j.tls and j.entry_s_m > task.s_m + 30.0]
         self.junction = ahead[0] if ahead else None
         self.trigger_eta_s = float(rng.uniform(5.0, 7.0))
-        self.timing_factor = float(rng.uniform(0.9, 1.1))
+        #: the runner's front bumper is timed to reach the conflict point this long before the ego's [s]
+        self.lead_s = float(rng.uniform(0.0, 0.3))
         self.speed_factor = float(rng.uniform(0.9, 1.15))
         self.choice = float(rng.random())
         self.state = "waiting"
+        #: where the runner's path crosses the ego's reference line [m], its arc length along the ego's route [m]
+        self.conflict_xy: tuple[float, float] | None = None
+        self.conflict_s_m = math.nan
+        self.committed = False
+        #: the edge the runner comes from
+        self.runner_from = ""
+        self._path: LineString | None = None
+        self._route_line: LineString | None = None
+        self._conflict_path_m = math.nan
+        self._hint = -1
+        self._speed_bounds = (0.0, 0.0)
 
-    def _cross_approaches(self, task: RoadTask) -> list[tuple[str, str]]:
+    def _cross_approaches(self, task: ScenarioHost) -> list[tuple[str, str]]:
         """(incoming, outgoing) edges crossing the ego's path straight at the junction."""
         assert self.junction is not None
         net = load_net(task.net_file)
@@ -216,34 +311,117 @@ class RedLightRunner(Scenario):
                     pairs.append((incoming.getID(), outgoing.getID()))
         return sorted(pairs)
 
-    def update(self, task: RoadTask) -> None:
+    def runner_path(self, task: ScenarioHost, incoming: str, outgoing: str) -> LineString | None:
+        """The runner's path: lane 0 of ``incoming``, the junction's internal lanes and the lane of ``outgoing`` it
+        leads to (None if lane 0 has no connection to ``outgoing``)."""
+        net = load_net(task.net_file)
+        lane = net.getLane(f"{incoming}_0")
+        straight = [c for c in lane.getOutgoing() if c.getTo().getID() == outgoing]
+        if not straight:
+            return None
+        points = list(lane.getShape())
+        via = straight[0].getViaLaneID()
+        while via:
+            internal = net.getLane(via)
+            points += internal.getShape()
+            following = internal.getOutgoing()
+            via = following[0].getViaLaneID() if following else ""
+        points += straight[0].getToLane().getShape()
+        return LineString(_drop_repeats(points))
+
+    def conflict(self, task: ScenarioHost, lateral_m: float = 0.0) -> tuple[float, float, Point] | None:
+        """Where the runner's path crosses the line ``lateral_m`` to the left of the ego's reference line.
+
+        :return: (arc length of the conflict point along the runner's path [m], along the ego's route [m], the
+            point), or None if they do not cross near the junction
+        """
+        if self._path is None or self._route_line is None:
+            return None
+        line = self._route_line if abs(lateral_m) < 1e-3 else self._route_line.offset_curve(lateral_m)
+        crossing = self._path.intersection(line)
+        geoms = [crossing] if isinstance(crossing, Point) else list(getattr(crossing, "geoms", ()))
+        points = [g for g in geoms if isinstance(g, Point)]
+        if not points:
+            return None
+        point = min(points, key=self._path.project)  # the first crossing along the runner's path
+        return float(self._path.project(point)), task.route.project(point.x, point.y)[0], point
+
+    def _locate_conflict(self, task: ScenarioHost) -> bool:
+        """Update the conflict point for the ego's lateral position now; False if there is none."""
+        x, y = task.api.vehicle.getPosition(task.ego_id)  # the ego's front bumper
+        _, lateral, self._hint = task.route.project(x, y, self._hint)
+        found = self.conflict(task, lateral)
+        if found is None:
+            return False
+        self._conflict_path_m, self.conflict_s_m, point = found
+        self.conflict_xy = (point.x, point.y)
+        return True
+
+    def runner_to_go_m(self, task: ScenarioHost) -> float:
+        """Distance of the runner's front bumper before the conflict point along its path (negative past it) [m]."""
+        if self._path is None or ADVERSARY not in task.api.vehicle.getIDList():
+            return math.nan
+        x, y = task.api.vehicle.getPosition(ADVERSARY)
+        return self._conflict_path_m - float(self._path.project(Point(x, y)))
+
+    def ego_eta_s(self, task: ScenarioHost) -> float:
+        """When the ego's front bumper reaches the conflict point if it holds its speed [s from now]."""
+        return (self.conflict_s_m - task.s_m) / max(task.speed_m_s, 0.5)
+
+    def update(self, task: ScenarioHost) -> None:
         if self.junction is None or self.state == "done":
             return
         distance = self.junction.entry_s_m - task.s_m
-        api = task.api
         if self.state == "waiting" and distance <= self.trigger_eta_s * max(task.speed_m_s, 5.0):
-            pairs = self._cross_approaches(task)
-            if not pairs:
+            self._start(task)
+        elif self.state == "running":
+            if task.s_m > self.junction.exit_s_m + 20.0:
+                task.api.trafficlight.setProgram(self.junction.tls, "0")
+                _release(task, CAR_VTYPE)
                 self.state = "done"
-                return
+            elif not self.committed and ADVERSARY in task.api.vehicle.getIDList():
+                self._time_arrival(task)
+
+    def _start(self, task: ScenarioHost) -> None:
+        """Switch the signals and insert the runner where it reaches the conflict point on time at its speed."""
+        junction, api, route = self.junction, task.api, task.route
+        assert junction is not None
+        pairs = self._cross_approaches(task)
+        if pairs:
             incoming, outgoing = pairs[int(self.choice * len(pairs))]
-            # Green for the ego's approach, red for everyone else, until the ego has crossed.
-            links = api.trafficlight.getControlledLinks(self.junction.tls)
-            ego_in = self.junction.incoming_edge
-            state = "".join("G" if link and link[0][0].rsplit("_", 1)[0] == ego_in else "r" for link in links)
-            api.trafficlight.setRedYellowGreenState(self.junction.tls, state)
-            lane_id = f"{incoming}_0"
-            speed = api.lane.getMaxSpeed(lane_id) * self.speed_factor
-            eta = distance / max(task.speed_m_s, 5.0)
-            length = api.lane.getLength(lane_id)
-            start = length - speed * eta * self.timing_factor
-            _clear(task, lane_id, start - 10.0, length)
-            _spawn(task, (incoming, outgoing), CAR_VTYPE, 0, start, speed)
-            self.state = "running"
-        elif self.state == "running" and task.s_m > self.junction.exit_s_m + 20.0:
-            api.trafficlight.setProgram(self.junction.tls, "0")
-            _release(task)
+            self.runner_from = incoming
+            self._path = self.runner_path(task, incoming, outgoing)
+            near = (route.s_m >= junction.entry_s_m - 15.0) & (route.s_m <= junction.exit_s_m + 15.0)
+            self._route_line = LineString(np.column_stack((route.x_m[near], route.y_m[near])))
+        if not pairs or not self._locate_conflict(task):
             self.state = "done"
+            return
+        # Green for the ego's approach, red for everyone else, until the ego has crossed.
+        links = api.trafficlight.getControlledLinks(junction.tls)
+        state = "".join("G" if link and link[0][0].rsplit("_", 1)[0] == junction.incoming_edge else "r" for link in links)
+        api.trafficlight.setRedYellowGreenState(junction.tls, state)
+        lane_id = f"{incoming}_0"
+        limit = float(api.lane.getMaxSpeed(lane_id))
+        self._speed_bounds = (self.speed_range[0] * limit, self.speed_range[1] * limit)
+        speed = limit * self.speed_factor
+        start = self._conflict_path_m - speed * (self.ego_eta_s(task) - self.lead_s)
+        _clear(task, lane_id, start - 10.0, api.lane.getLength(lane_id))
+        _spawn(task, (incoming, outgoing), CAR_VTYPE, 0, start, speed)
+        self.state = "running"
+
+    def _time_arrival(self, task: ScenarioHost) -> None:
+        """Set the speed that brings the runner to the conflict point ``lead_s`` before the ego (or commit to it)."""
+        vehicle = task.api.vehicle
+        self._locate_conflict(task)  # the ego may have moved sideways
+        to_go = self.runner_to_go_m(task)
+        speed = float(vehicle.getSpeed(ADVERSARY))
+        if to_go <= self.commit_s * max(speed, 0.1):
+            vehicle.setSpeed(ADVERSARY, speed)  # committed: holds its speed through the junction
+            self.committed = True
+            return
+        remaining = self.ego_eta_s(task) - self.lead_s
+        lo, hi = self._speed_bounds
+        vehicle.setSpeed(ADVERSARY, float(np.clip(to_go / max(remaining, 0.1), lo, hi)))
 
 
 class SlowTruckBend(Scenario):
@@ -253,7 +431,7 @@ class SlowTruckBend(Scenario):
         bending = np.abs(route.curvature_1_m) > BEND_CURVATURE_1_M
         return "" if bending.any() else "a slow truck on a bend needs a bend (radius under 1.5 km) on the route"
 
-    def setup(self, task: RoadTask, rng: np.random.Generator) -> None:
+    def setup(self, task: ScenarioHost, rng: np.random.Generator) -> None:
         route = task.route
         ahead = np.flatnonzero((np.abs(route.curvature_1_m) > BEND_CURVATURE_1_M) & (route.s_m > task.s_m + 80.0))
         if ahead.size == 0:  # the ego starts after the last bend: no truck
@@ -271,6 +449,15 @@ def _end_heading(edge: object) -> float:
     shape = edge.getLane(0).getShape()  # type: ignore[attr-defined]
     (x0, y0), (x1, y1) = shape[-2], shape[-1]
     return float(np.arctan2(y1 - y0, x1 - x0))
+
+
+def _drop_repeats(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """A polyline without consecutive repeated points (lane shapes meet at a shared point)."""
+    out = [points[0]]
+    for x, y in points[1:]:
+        if math.hypot(x - out[-1][0], y - out[-1][1]) > 1e-6:
+            out.append((x, y))
+    return out
 
 
 ADVERSE_SCENARIOS: tuple[type[Scenario], ...] = (CutIn, HardBraking, RedLightRunner, SlowTruckBend, Dense)
