@@ -70,6 +70,7 @@ TASK_SUMO_OPTIONS: dict[str, str] = {
     "max-depart-delay": "the task's own setting",
     "no-step-log": "the task's own setting",
     "duration-log.disable": "the task's own setting",
+    "lanechange.duration": "the task's own setting (3 s lane changes)",
     "precision": "set by ssm_device",
     "device.ssm.": "set ssm_device",
     "remote-port": "the task connects to SUMO itself",

@@ -26,10 +26,12 @@ from eadrl.envs.road.networks import sumo_binary, sumo_home
 
 BACKENDS: tuple[str, ...] = ("libsumo", "traci")
 #: SUMO options of every run (road.md sec. 7): collisions only on contact, kept in the simulation (``warn``) so the
-#: task sees them, also on junctions; no teleporting of stuck vehicles; vehicles that cannot enter within 10 s dropped
+#: task sees them, also on junctions; no teleporting of stuck vehicles; vehicles that cannot enter within 10 s
+#: dropped; lane changes that take 3 s (SUMO's continuous lane changing, lateral speed up to the type's maxSpeedLat)
+#: instead of a jump of a lane width in one step
 SUMO_OPTIONS: tuple[str, ...] = tuple(
     "--collision.action warn --collision.mingap-factor 0 --collision.check-junctions true --time-to-teleport -1 "
-    "--max-depart-delay 10 --no-step-log true --duration-log.disable true".split()
+    "--max-depart-delay 10 --no-step-log true --duration-log.disable true --lanechange.duration 3".split()
 )
 #: simulated time between two saved warm states [s]
 WARM_STATE_SPACING_S = 20.0
