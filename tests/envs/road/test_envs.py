@@ -226,3 +226,29 @@ def test_a_file_sumo_rejects_raises_and_frees_the_process(tmp_path: Path) -> Non
         assert working.api.vehicle.getIDCount() > 0
     finally:
         working.close()
+
+
+def test_a_user_vehicle_type_named_car(tmp_path: Path) -> None:
+    # the bundled types are prefixed (eadrl_car, ...), so a route file may define its own "car"
+    routes = tmp_path / "own.rou.xml"
+    routes.write_text(
+        '<routes><vType id="car" vClass="passenger" length="5.0"/><route id="main" edges="entry main"/>'
+        '<flow id="mine" type="car" route="main" begin="0" end="1000" period="2" departLane="random"/></routes>'
+    )
+    task = RoadTask(
+        {
+            "net_file": str(SUMO_NETS_DIR / "highway.net.xml"),
+            "route_file": str(routes),
+            "route": "main",
+            "cache_dir": str(tmp_path),
+            "warmup_s": 60.0,
+        }
+    )
+    try:
+        task.reset(np.random.default_rng(0))
+        vehicle = task.api.vehicle
+        # SUMO names a vehicle's own copy of a type "<type>@<vehicle>" (the ego's, once its size is set)
+        types = {vehicle.getTypeID(v).split("@")[0] for v in vehicle.getIDList()}
+        assert types == {"car", "eadrl_ego"}
+    finally:
+        task.close()
