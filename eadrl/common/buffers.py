@@ -9,7 +9,7 @@ Relies on these SB3 2.x ``ReplayBuffer`` internals (pinned by ``tests/common/tes
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -152,4 +152,4 @@ class ActiveTransitionReplayBuffer(ReplayBuffer):
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
-        return ReplayBufferSamples(*tuple(map(self.to_torch, data)))
+        return ReplayBufferSamples(*(self.to_torch(cast(np.ndarray, array)) for array in data))  # arrays: a Box space
