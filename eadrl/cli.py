@@ -260,7 +260,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     suite = get_suite(args.suite)
     if args.config:
-        suite = _suite_with_config(suite, Path(args.config))
+        suite = suite.with_config(Path(args.config))
     else:
         _note_training_config(args.policy)
     check_policy_world(policy_world(args.policy), [suite])
@@ -290,21 +290,6 @@ def _evaluate(args: argparse.Namespace) -> int:
             print(f"  {name:<34} {_format_interval(value)}")
     print(f"wrote {out / 'episodes.csv'}, {out / 'steps.csv'}, {out / 'metrics.json'}, {out / 'index.html'}")
     return 0
-
-
-def _suite_with_config(suite: Any, path: Path) -> Any:
-    """``suite`` with the settings of the YAML file ``path`` over every episode's env config (checked per env)."""
-    from dataclasses import replace
-
-    from eadrl.evaluation.compare import load_env_config
-
-    def build(n_episodes: int | None) -> list[Any]:
-        episodes = suite.build(n_episodes)
-        settings = {env_id: load_env_config(path, env_id) for env_id in {e.env_id for e in episodes}}
-        return [replace(e, config={**e.config, **settings[e.env_id]}) for e in episodes]
-
-    build(1)  # check the file now, before the policy is loaded
-    return replace(suite, description=f"{suite.description}, with the settings of {path}", build=build)
 
 
 def _note_training_config(policy: str) -> None:

@@ -30,7 +30,8 @@ suite                  episodes
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -82,6 +83,19 @@ class Suite:
             raise ValueError(f"--episodes must be positive, got {n_episodes}")
         episodes = self.build(n_episodes)
         return episodes if n_episodes is None else episodes[:n_episodes]
+
+    def with_config(self, path: Path) -> Suite:
+        """This suite with the settings of the YAML file ``path`` over every episode's env config (checked now,
+        per env: ``ValueError`` naming the file and the key)."""
+        from eadrl.evaluation.compare import load_env_config
+
+        def build(n_episodes: int | None) -> list[SuiteEpisode]:
+            episodes = self.build(n_episodes)
+            settings = {env_id: load_env_config(path, env_id) for env_id in {e.env_id for e in episodes}}
+            return [replace(e, config={**e.config, **settings[e.env_id]}) for e in episodes]
+
+        build(1)
+        return replace(self, description=f"{self.description}, with the settings of {path}", build=build)
 
 
 def _sea_encounters(n_episodes: int | None) -> list[SuiteEpisode]:
