@@ -8,9 +8,10 @@ generator, so a seed gives the same scenario again.
 The adversary stays physical: its speed mode keeps SUMO's limits on acceleration and deceleration (speed mode
 38: all checks off but bits 1 and 2, TraCI ``Change_Vehicle_State``), so a speed command is reached at the vehicle
 type's ``accel`` / ``decel`` (``sumo_nets/vtypes.add.xml``: car 2.6 / 4.5 m/s^2); the hard-braking leader raises its
-own ``decel`` to the drawn 6-8 m/s^2, within its type's ``emergencyDecel`` (9 m/s^2). Its lane change is a jump of a
-lane width in one step unless SUMO runs with ``--lanechange.duration`` (continuous lane changes, for every vehicle;
-SUMO's ``maxSpeedLat``, 1 m/s by default, then bounds the lateral speed).
+own ``decel`` to the drawn 6-8 m/s^2, within its type's ``emergencyDecel`` (9 m/s^2). Its lane change, like every
+SUMO vehicle's, takes 3-4 s: the task runs SUMO with ``--lanechange.duration 3``
+(:data:`~eadrl.envs.road.simulation.SUMO_OPTIONS`; the type's ``maxSpeedLat``, 1 m/s by default, also caps the
+lateral speed); without that option a lane change is a jump of a lane width in one step.
 
 * ``cut_in``: a faster car in an adjacent lane overtakes and changes into the ego's lane 3-10 m ahead, braking at
   3-4.5 m/s^2 to 70-95 % of the ego's speed as it changes.
@@ -31,8 +32,8 @@ moved ego is mapped onto one lane too (the one ``moveToXY`` matches its front bu
 therefore does not exist for SUMO's drivers in the other lane: they neither brake for it nor avoid it, and may drive
 into its side. The task still sees such contacts (footprint overlap) and types them. What would lift it: the
 sublane model (``--lateral-resolution``, e.g. 0.8 m), in which vehicles occupy the sublanes they cover, at about 5
-times the cost per step (road.md sec. 2.3; 8 times in a check on the highway network). Continuous lane changing
-(``--lanechange.duration``) lifts it only in part: SUMO then also gives the ego a "shadow" in the lane its body
+times the cost per step (road.md sec. 2.3; about 10 times in a check on the highway network). The task's continuous
+lane changing (``--lanechange.duration``) lifts it only in part: SUMO then also gives the ego a "shadow" in the lane its body
 reaches into, and a faster follower in that lane braked for an ego driving on the lane line in 7 of 11 seeded
 highway episodes (0 of 11 without the option) and drove into it in the others.
 """

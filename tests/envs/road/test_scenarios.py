@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
-from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -15,8 +14,6 @@ from eadrl.envs.road.task import RoadTask
 from tests.envs.road.helpers import drive
 
 KEEP_LANE = {"action_mode": "meta", "decision_interval_s": 0.5, "duration_s": 200.0}  # meta "keep": follows the lane
-#: lane-change duration SUMO is run with in the lane-change tests [s]
-LANE_CHANGE_DURATION_S = 3.0
 
 
 def speeds(task: RoadTask, steps: int, vid: str = ADVERSARY) -> list[float]:
@@ -153,26 +150,6 @@ def test_scenarios_are_seeded(make_task: Callable[..., RoadTask]) -> None:
 
 
 # ---------------------------------------------------------------- physical adversaries
-@pytest.fixture
-def continuous_lane_changes(monkeypatch: pytest.MonkeyPatch, tmp_path: Any) -> Iterator[dict[str, Any]]:
-    """SUMO runs with ``--lanechange.duration`` (added to libsumo's start / load arguments unless they have it).
-
-    Yields the config entries of a private warm-state cache: the cache key does not see the added option.
-    """
-    from eadrl.envs.road.networks import sumo_home
-
-    sumo_home()
-    import libsumo
-
-    def with_option(args: list[str]) -> list[str]:
-        return args if "--lanechange.duration" in args else [*args, "--lanechange.duration", f"{LANE_CHANGE_DURATION_S:g}"]
-
-    start, load = libsumo.start, libsumo.load
-    monkeypatch.setattr(libsumo, "start", lambda cmd, *a, **k: start(with_option(list(cmd)), *a, **k))
-    monkeypatch.setattr(libsumo, "load", lambda args, *a, **k: load(with_option(list(args)), *a, **k))
-    yield {"cache_dir": str(tmp_path), "warmup_s": 60.0, "n_warm_states": 1}
-
-
 def adversary_trace(task: RoadTask, action: Callable[[RoadTask], list[float]], steps: int) -> list[tuple[float, float]]:
     """(time [s], speed [m/s]) of the adversary after each SUMO step while it is in the simulation (decision 0.1 s)."""
     out = []
@@ -255,12 +232,12 @@ def lateral_steps(task: RoadTask, action: Callable[[RoadTask], list[float]], ste
     return moves
 
 
-def test_lane_changes_take_time(make_task: Callable[..., RoadTask], continuous_lane_changes: dict[str, Any]) -> None:
-    # with --lanechange.duration, SUMO moves a changing vehicle sideways a little every step (0.1 s), the cut-in car
-    # and the traffic alike, instead of a lane width (3.5 m) in one step
-    task = make_task(network="highway", scenario="cut_in", duration_s=40.0, **continuous_lane_changes)
+def test_lane_changes_take_time(make_task: Callable[..., RoadTask]) -> None:
+    # SUMO runs with --lanechange.duration (simulation.SUMO_OPTIONS): a changing vehicle moves sideways a little
+    # every step (0.1 s), the cut-in car and the traffic alike, instead of a lane width (3.5 m) in one step
+    task = make_task(network="highway", scenario="cut_in", duration_s=40.0)
     task.reset(np.random.default_rng(0))
-    assert float(task.api.simulation.getOption("lanechange.duration")) == LANE_CHANGE_DURATION_S
+    assert float(task.api.simulation.getOption("lanechange.duration")) > 0.0
     moves = lateral_steps(task, lane_keeping(brake_when_close), 300)
     travelled = {vid: sum(m) for vid, m in moves.items()}
     assert travelled[ADVERSARY] >= 3.0  # it changed lane
