@@ -165,8 +165,8 @@ class RoadConfig(EnvConfig):
     scenario: str = setting("none", f"traffic scenario: {', '.join(SCENARIO_NAMES)}")
     action_mode: str = setting(
         "continuous",
-        "'continuous' (acceleration, steering), 'meta' (keep/left/right/faster/slower) or 'lane' (acceleration, lateral "
-        "offset from the lane centre; the lane-centring law steers)",
+        "'continuous' (acceleration, steering), 'meta' (keep/left/right/faster/slower) or 'lane' (acceleration, lane "
+        "change beyond +-0.5; the lane-centring law steers)",
     )
     ego_driver: str = setting(
         "bicycle", "'bicycle' (the policy drives the bicycle model) or 'sumo' (SUMO's own driver models; actions ignored)"

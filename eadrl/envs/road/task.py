@@ -21,9 +21,9 @@ left, right, faster, slower (highway-env's ``DiscreteMetaAction``), carried out 
 speed-holding controller through the same bicycle model; it follows the route by itself (it changes towards the
 lanes the route goes on from, :attr:`~eadrl.envs.road.sensing.Perception.route_lane_change`) and slows for the
 bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed_m_s`). ``action_mode="lane"``
-(SMARTS's lane-with-continuous-speed idea, continuous): ``a[0]`` the acceleration as above, ``a[1]`` a lateral
-offset from the centre of the ego's lane (in :data:`LANE_ACTION_OFFSET` lane widths, positive left), which the same
-lane-centring law steers to; the route's lane changes are made by themselves as in the meta mode.
+(SMARTS's lane-with-continuous-speed action, as a continuous box): ``a[0]`` the acceleration as above; ``a[1]``
+beyond +-:data:`LANE_ACTION_THRESHOLD` changes a lane to the left (+) or right, else the ego keeps the centre of its
+lane, steered by the same lane-centring law; the route's lane changes are made by themselves as in the meta mode.
 
 Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
 centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
@@ -113,9 +113,10 @@ META_SPEED_LEAD_S = 1.0 / META_BRAKE_GAIN_1_S
 ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S = 150.0, 10.0
 #: the meta controller starts a lane change only when within this distance of its target lane's centre [m]
 SETTLED_OFFSET_M = 0.6
-#: lane widths the ``lane`` action mode's lateral command of 1 asks for: past the lane line, so that a command held
-#: at +-1 carries the ego into the next lane and on (our choice)
-LANE_ACTION_OFFSET = 0.7
+#: the ``lane`` action mode changes lanes while its lateral command is beyond +-this, and otherwise centres the ego
+#: in its lane (SMARTS's lane-with-continuous-speed action has a lane change of -1 / 0 / +1; the dead zone keeps the
+#: ego off the lane lines, where SUMO's drivers of the other lane do not see it)
+LANE_ACTION_THRESHOLD = 0.5
 #: distance cap of the route-guidance feature [m]
 GUIDANCE_RANGE_M = 500.0
 
@@ -171,7 +172,9 @@ class RoadTask(NavigationTask):
         elif cfg.action_mode == "lane":
             self.action_features = (
                 accel,
-                Feature("lane_offset", "1", -1.0, 1.0, f"aim {LANE_ACTION_OFFSET:g} lane widths times this left of the lane"),
+                Feature(
+                    "lane_change", "1", -1.0, 1.0, f"beyond +-{LANE_ACTION_THRESHOLD:g}: change a lane to the left (+) / right"
+                ),
             )
         else:
             self.action_features = (
@@ -574,10 +577,11 @@ class RoadTask(NavigationTask):
         return accel, self._lane_action_steer_rad(lateral)
 
     def _lane_action_steer_rad(self, lateral: float) -> float:
-        """Steering of ``action_mode="lane"``: the lane-centring law towards ``lateral`` x :data:`LANE_ACTION_OFFSET`
-        lane widths left of the centre of the lane the ego is in (held through a junction), changed by itself one lane
-        towards the route's lanes where the ego's lane leaves the route soon (as the meta controller does); holding
-        +-1 moves the ego across lane after lane."""
+        """Steering of ``action_mode="lane"``: the lane-centring law towards the centre of the lane the ego is in
+        (held through a junction), or of the next lane to the left / right while ``lateral`` is beyond
+        +-:data:`LANE_ACTION_THRESHOLD` (held, the ego moves across lane after lane); the lane is changed by itself
+        one lane towards the route's lanes where the ego's lane leaves the route soon (as the meta controller
+        does)."""
         self._follow_target_lane()
         p, route = self.perception, self.route
         if self.s_m >= route.edge_start_s_m[p.edge_index]:  # on an edge: the lane it is in, towards the route
@@ -586,7 +590,7 @@ class RoadTask(NavigationTask):
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * p.speed_m_s):
                 n_lanes = route.n_lanes[route.edges[p.edge_index]]
                 self.target_lane = min(max(self.target_lane + (1 if change > 0 else -1), 0), n_lanes - 1)
-        shift = lateral * LANE_ACTION_OFFSET * p.lane_width_m
+        shift = math.copysign(p.lane_width_m, lateral) if abs(lateral) > LANE_ACTION_THRESHOLD else 0.0
         return self._steer_to_path(lambda s: self._target_offset_m(s) + shift)
 
     def _meta_commands(self, meta: int, speed: float) -> tuple[float, float]:

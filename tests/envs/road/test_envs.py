@@ -252,3 +252,19 @@ def test_a_user_vehicle_type_named_car(tmp_path: Path) -> None:
         assert types == {"car", "eadrl_ego"}
     finally:
         task.close()
+
+
+def test_lane_actions_keep_and_change_lanes(make_env: Callable[..., gym.Env]) -> None:
+    env = make_env("eadrl/RoadHighway-v0", config={"traffic_scale": 0.0, "action_mode": "lane"})
+    env.reset(seed=1)
+    task = env.unwrapped.task
+    lane = task.lane_index
+    side = 1.0 if lane < 2 else -1.0
+    for _ in range(30):  # inside the dead zone: the lane's centre, the speed held
+        _, _, _, _, info = env.step(np.array([0.0, 0.4 * side]))
+    assert task.lane_index == lane and abs(info["trace"]["lateral_offset_m"]) < 0.05
+    while task.lane_index == lane:  # beyond it: over to the next lane
+        env.step(np.array([0.0, side]))
+    for _ in range(60):
+        _, _, _, _, info = env.step(np.array([0.0, 0.0]))
+    assert task.lane_index == lane + int(side) and abs(info["trace"]["lateral_offset_m"]) < 0.1
