@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -19,45 +19,25 @@ from numpy.typing import NDArray
 from shapely.geometry import LineString
 
 from eadrl.envs.road.bicycle import KinematicBicycle
-from eadrl.envs.road.route import RouteGeometry, load_net
-from eadrl.envs.road.scenarios import ADVERSARY, Scenario
+from eadrl.envs.road.route import load_net
+from eadrl.envs.road.scenarios import ADVERSARY, Scenario, SimulationView
 
 _SIGNAL_NAMES = ("none", "green", "yellow", "red")
 
 
-class RenderSource(Protocol):
+class RenderSource(SimulationView, Protocol):
     """What the top view reads of the task it draws (:class:`~eadrl.envs.road.task.RoadTask` is one).
 
     A ``signal_state`` attribute (0 none, 1 green, 2 yellow, 3 red), if the task has one, goes into the title.
     """
 
     @property
-    def api(self) -> Any:
-        """The running simulation's SUMO API (libsumo or a TraCI connection), None before the first reset."""
-
-    @property
     def bicycle(self) -> KinematicBicycle:
         """The ego's motion model (pose and speed)."""
 
     @property
-    def route(self) -> RouteGeometry:
-        """The ego's route (drawn dashed)."""
-
-    @property
-    def net_file(self) -> str | Path:
-        """The network's ``.net.xml``."""
-
-    @property
-    def ego_id(self) -> str:
-        """SUMO id of the ego."""
-
-    @property
     def scenario(self) -> Scenario:
         """The episode's scenario (its name goes into the title)."""
-
-    @property
-    def time_s(self) -> float:
-        """Episode time [s]."""
 
 
 @functools.lru_cache(maxsize=8)

@@ -59,12 +59,13 @@ _SCRIPTED_SPEED_MODE, _DEFAULT_SPEED_MODE, _NO_LANE_CHANGES, _DEFAULT_LANE_CHANG
 BEND_CURVATURE_1_M = 1.0 / 1500.0
 
 
-class ScenarioHost(Protocol):
-    """What a scenario reads of the task it runs in (:class:`~eadrl.envs.road.task.RoadTask` is one)."""
+class SimulationView(Protocol):
+    """What the scenarios and the top view read of the task they work for (:class:`~eadrl.envs.road.task.RoadTask`
+    is one): the simulation, the ego's route and id, the episode time."""
 
     @property
     def api(self) -> Any:
-        """The running simulation's SUMO API (the libsumo module or a TraCI connection)."""
+        """The running simulation's SUMO API (the libsumo module or a TraCI connection), None before the first reset."""
 
     @property
     def route(self) -> RouteGeometry:
@@ -79,6 +80,14 @@ class ScenarioHost(Protocol):
         """SUMO id of the ego."""
 
     @property
+    def time_s(self) -> float:
+        """Episode time [s]."""
+
+
+class ScenarioHost(SimulationView, Protocol):
+    """What a scenario reads of the task it runs in, besides the :class:`SimulationView`: where the ego is."""
+
+    @property
     def s_m(self) -> float:
         """Arc length of the ego's front bumper along the route [m]."""
 
@@ -89,10 +98,6 @@ class ScenarioHost(Protocol):
     @property
     def speed_m_s(self) -> float:
         """Ego speed [m/s]."""
-
-    @property
-    def time_s(self) -> float:
-        """Episode time [s]."""
 
 
 class Scenario:
