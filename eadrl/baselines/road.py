@@ -205,7 +205,22 @@ def _road_task(task: NavigationTask) -> RoadTask:
     return task
 
 
-class SumoDriver(Policy):
+class _ZeroAction(Policy):
+    """A policy of zero actions, which mean what its name says only with its :attr:`env_overrides` set."""
+
+    def reset(self, task: NavigationTask) -> None:
+        config = _road_task(task).config
+        for key, wanted in self.env_overrides.items():
+            if getattr(config, key) != wanted:
+                raise ValueError(
+                    f"{type(self).__name__} needs a road env with {key}={wanted!r}, got {key}={getattr(config, key)!r}"
+                )
+
+    def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
+        return np.zeros((np.shape(observations)[0], len(task.action_features)))
+
+
+class SumoDriver(_ZeroAction):
     """SUMO's own driver on the ego: Krauss car following and LC2013 lane changing, on the same traffic and route.
 
     Measures what SUMO's default driver models (Krauss 1998, SUMO's default car-following model; Erdmann 2015,
@@ -219,16 +234,8 @@ class SumoDriver(Policy):
     name = "sumo"
     env_overrides: ClassVar[Mapping[str, Any]] = {"ego_driver": "sumo"}
 
-    def reset(self, task: NavigationTask) -> None:
-        driver = _road_task(task).config.ego_driver
-        if driver != "sumo":
-            raise ValueError(f"SumoDriver needs a road env with ego_driver='sumo', got ego_driver={driver!r}")
 
-    def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
-        return np.zeros((np.shape(observations)[0], len(task.action_features)))
-
-
-class KeepLane(Policy):
+class KeepLane(_ZeroAction):
     """Keeps its lane and its speed: the naive reference a learned driver must beat.
 
     Drives the task's ``lane`` action mode with zero commands: no acceleration (the speed it was inserted with) and
@@ -238,14 +245,6 @@ class KeepLane(Policy):
 
     name = "keep-lane"
     env_overrides: ClassVar[Mapping[str, Any]] = {"action_mode": "lane"}
-
-    def reset(self, task: NavigationTask) -> None:
-        mode = _road_task(task).config.action_mode
-        if mode != "lane":
-            raise ValueError(f"KeepLane needs a road env with action_mode='lane', got action_mode={mode!r}")
-
-    def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
-        return np.zeros((np.shape(observations)[0], 2))
 
 
 class IdmMobil(Policy):
