@@ -579,7 +579,8 @@ class RoadTask(NavigationTask):
     def _lane_action_steer_rad(self, lateral: float) -> float:
         """Steering of ``action_mode="lane"``: the lane-centring law towards the centre of the lane the ego is in
         (held through a junction), or of the next lane to the left / right while ``lateral`` is beyond
-        +-:data:`LANE_ACTION_THRESHOLD` (held, the ego moves across lane after lane); the lane is changed by itself
+        +-:data:`LANE_ACTION_THRESHOLD` and there is one (held, the ego moves across lane after lane); the lane is
+        changed by itself
         one lane towards the route's lanes where the ego's lane leaves the route soon (as the meta controller
         does)."""
         self._follow_target_lane()
@@ -590,7 +591,8 @@ class RoadTask(NavigationTask):
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * p.speed_m_s):
                 n_lanes = route.n_lanes[route.edges[p.edge_index]]
                 self.target_lane = min(max(self.target_lane + (1 if change > 0 else -1), 0), n_lanes - 1)
-        shift = math.copysign(p.lane_width_m, lateral) if abs(lateral) > LANE_ACTION_THRESHOLD else 0.0
+        towards = p.lanes_left if lateral > 0.0 else p.lanes_right  # lanes on that side: never off the road
+        shift = math.copysign(p.lane_width_m, lateral) if abs(lateral) > LANE_ACTION_THRESHOLD and towards else 0.0
         return self._steer_to_path(lambda s: self._target_offset_m(s) + shift)
 
     def _meta_commands(self, meta: int, speed: float) -> tuple[float, float]:

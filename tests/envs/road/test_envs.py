@@ -268,3 +268,17 @@ def test_lane_actions_keep_and_change_lanes(make_env: Callable[..., gym.Env]) ->
     for _ in range(60):
         _, _, _, _, info = env.step(np.array([0.0, 0.0]))
     assert task.lane_index == lane + int(side) and abs(info["trace"]["lateral_offset_m"]) < 0.1
+
+
+def test_a_lane_change_towards_no_lane_keeps_the_lane(make_env: Callable[..., gym.Env]) -> None:
+    env = make_env("eadrl/RoadHighway-v0", config={"traffic_scale": 0.0, "action_mode": "lane"})
+    env.reset(seed=1)
+    task = env.unwrapped.task
+    side = 1.0 if task.lane_index == 2 else -1.0 if task.lane_index == 0 else 0.0
+    while side == 0.0:  # over to an outer lane first
+        env.step(np.array([0.0, 1.0]))
+        side = 1.0 if task.lane_index == 2 else 0.0
+    for _ in range(80):  # then on towards the road's edge: no lane there
+        _, _, terminated, _, info = env.step(np.array([0.0, side]))
+        assert not terminated
+    assert abs(info["trace"]["lateral_offset_m"]) < 0.1
