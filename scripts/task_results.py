@@ -12,7 +12,8 @@ computed per seed, then averaged over seeds with a 95 % percentile-bootstrap int
 deterministic, so they get one value and a bootstrap interval over episodes. ``--config`` lays a YAML file's env
 settings (the models' action interface) over the models' suite episodes; ``--baselines-from DIR`` reads the
 baselines' rows from ``DIR/<suite>/<policy>/episodes.csv`` (``scripts/evaluate_baselines.sh``) instead of running
-them. Writes ``results.md`` (the tables) and ``episodes.csv`` (every row) into ``--out``.
+them. Writes ``results.md`` (the tables) and ``episodes.csv`` (every row) into ``--out``; every (policy, suite)
+evaluation is kept in ``OUT/rows/`` and not rerun.
 """
 
 from __future__ import annotations
@@ -95,12 +96,20 @@ def table(rows: pd.DataFrame, world: str, model_names: list[str], label: str) ->
     return "\n".join(lines)
 
 
-def _evaluate(spec: str, algorithm: str | None, suite_name: str, config: str | None, name: str) -> pd.DataFrame:
-    """One policy on one suite (in a worker process: libsumo runs one simulation per process)."""
+def _evaluate(spec: str, algorithm: str | None, suite_name: str, config: str | None, name: str, out: Path) -> pd.DataFrame:
+    """One policy on one suite (in a worker process: libsumo runs one simulation per process); kept in
+    ``out/rows/<name>/<suite>.csv``, and read from there if an earlier run finished it."""
+    cached = out / "rows" / name / f"{suite_name}.csv"
+    if cached.is_file():
+        return pd.read_csv(cached)
     suite = get_suite(suite_name)
     if config:
         suite = suite.with_config(Path(config))
-    return evaluate_policy(make_policy(spec, algorithm), suite)[0].assign(policy=name)
+    rows = evaluate_policy(make_policy(spec, algorithm), suite)[0].assign(policy=name)
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    rows.to_csv(cached.with_suffix(".tmp"), index=False)
+    cached.with_suffix(".tmp").replace(cached)
+    return rows
 
 
 def main() -> None:
@@ -126,7 +135,7 @@ def main() -> None:
     jobs = []
     for suite_name in suites:
         if not args.baselines_from:
-            jobs += [(spec, None, suite_name, None, spec) for spec in BASELINES[args.world]]
+            jobs += [(spec, None, suite_name, None, spec, out) for spec in BASELINES[args.world]]
         jobs += [
             (path, args.algorithm, suite_name, args.config, name) for path, name in zip(args.models, model_names, strict=True)
         ]
