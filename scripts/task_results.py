@@ -136,9 +136,8 @@ def main() -> None:
     for suite_name in suites:
         if not args.baselines_from:
             jobs += [(spec, None, suite_name, None, spec, out) for spec in BASELINES[args.world]]
-        jobs += [
-            (path, args.algorithm, suite_name, args.config, name) for path, name in zip(args.models, model_names, strict=True)
-        ]
+        for path, name in zip(args.models, model_names, strict=True):
+            jobs.append((path, args.algorithm, suite_name, args.config, name, out))
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=get_context("spawn")) as pool:
         results = list(pool.map(_evaluate, *zip(*jobs, strict=True)))
     frames, sections = [], []
