@@ -36,11 +36,9 @@ def build(name: str, out: Path, seed: int, min_distance_m: float) -> tuple[Path,
     command = [sumo_binary("netgenerate"), *NETWORKS[name], "-L", "3", "--no-turnarounds", "true", "--seed", str(seed)]
     subprocess.run([*command, "-o", str(net)], check=True, capture_output=True)
     random_trips = Path(sumo_home()) / "tools" / "randomTrips.py"
+    trip_options = ["-e", "400", "-p", "10", "--min-distance", f"{min_distance_m:g}", "--seed", str(seed), "--validate"]
     subprocess.run(
-        [sys.executable, str(random_trips), "-n", str(net), "-o", str(trips), "-e", "400", "-p", "10"]
-        + ["--min-distance", f"{min_distance_m:g}", "--seed", str(seed), "--validate"],
-        check=True,
-        capture_output=True,
+        [sys.executable, str(random_trips), "-n", str(net), "-o", str(trips), *trip_options], check=True, capture_output=True
     )
     return net, trips
 
