@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pyais
+from machine import cpu_name
 from pyais.encode import encode_dict
 from pyais.messages import TagBlock
 
@@ -89,16 +90,6 @@ def timed(function: Callable[[], object], repeat: int) -> tuple[float, float, ob
         result = function()
         times.append(time.perf_counter() - start)
     return min(times), statistics.median(times), result
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main() -> None:

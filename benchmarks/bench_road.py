@@ -21,7 +21,6 @@ instead of the wall clock. Usage::
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import os
 import platform
 import statistics
@@ -30,6 +29,7 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from machine import cpu_name, version
 
 from eadrl.envs.road.envs import RoadHighwayEnv
 
@@ -99,21 +99,6 @@ def highway_env_round(steps: int, seed: int, clock: Callable[[], float]) -> tupl
             env.reset(seed=seed + k)
     env.close()
     return steps / elapsed, float(np.mean(vehicles))
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as info:
-            return next(line.split(":", 1)[1].strip() for line in info if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.processor() or "unknown CPU"
-
-
-def version(package: str) -> str:
-    try:
-        return importlib.metadata.version(package)
-    except importlib.metadata.PackageNotFoundError:
-        return "not installed"
 
 
 def main() -> None:

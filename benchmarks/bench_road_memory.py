@@ -33,7 +33,6 @@ import ctypes
 import ctypes.util
 import datetime
 import gc
-import importlib.metadata
 import json
 import os
 import platform
@@ -45,6 +44,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from machine import cpu_name, version
 
 import eadrl  # noqa: F401  (registers the env ids)
 
@@ -207,21 +207,6 @@ def bare_pass(
     if malloc:
         result["malloc_slope_bytes_per_reset"] = slope_per_reset(xs, [s["malloc_bytes"] for s in samples])
     return result
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as info:
-            return next(line.split(":", 1)[1].strip() for line in info if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.processor() or "unknown CPU"
-
-
-def version(package: str) -> str:
-    try:
-        return importlib.metadata.version(package)
-    except importlib.metadata.PackageNotFoundError:
-        return "not installed"
 
 
 def kib(value: float) -> str:
