@@ -395,12 +395,6 @@ def read_route_file(route_file: str | Path) -> RouteFileContents:
     return _parse_route_file(str(file.resolve()), stat.st_size, stat.st_mtime_ns)
 
 
-def read_routes(route_file: str | Path) -> dict[str, tuple[str, ...]]:
-    """Route id -> edge ids of every ``<route>`` with an id in a (checked) route file (for the ego's route, which may
-    also be a vehicle, trip or flow, use :func:`ego_route_edges`)."""
-    return {ident: source.edges for ident, source in read_route_file(route_file).routes.items()}
-
-
 def traffic_window_s(route_file: str | Path) -> tuple[float, float] | None:
     """Earliest and latest departure of a route file's traffic [s]: vehicles' and trips' ``depart``, flows' ``begin``
     and ``end`` (``-inf`` / ``inf`` where a flow has none: it starts with the simulation / runs to its end); None if the

@@ -18,13 +18,15 @@ from eadrl.envs.road.crash import (
     heading_difference_deg,
     sector,
 )
-from eadrl.envs.road.networks import NETWORKS, read_routes
+from eadrl.envs.road.networks import NETWORKS, ego_route_edges
 from eadrl.envs.road.route import RouteGeometry
 
 
 def route_of(name: str) -> RouteGeometry:
     spec = NETWORKS[name]
-    return RouteGeometry(spec.net_file, read_routes(spec.net_file.with_name(spec.route_file))[spec.default_route])
+    return RouteGeometry(
+        spec.net_file, ego_route_edges(spec.net_file, spec.net_file.with_name(spec.route_file), spec.default_route)
+    )
 
 
 # ---------------------------------------------------------------- route

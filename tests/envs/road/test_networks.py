@@ -22,7 +22,7 @@ from eadrl.envs.road.networks import (
     ego_route_edges,
     net_body,
     network_spec,
-    read_routes,
+    read_route_file,
     sumo_binary,
     sumo_time_s,
     traffic_window_problem,
@@ -47,11 +47,11 @@ def test_net_body_drops_only_the_header() -> None:
 @pytest.mark.parametrize("name", sorted(NETWORKS))
 def test_default_route_and_flows(name: str) -> None:
     spec = NETWORKS[name]
-    routes = read_routes(spec.net_file.with_name(spec.route_file))
+    routes = read_route_file(spec.net_file.with_name(spec.route_file)).routes
     assert spec.default_route in routes
     net = load_net(spec.net_file)
-    for edges in routes.values():
-        assert all(net.hasEdge(e) for e in edges)
+    for source in routes.values():
+        assert all(net.hasEdge(e) for e in source.edges)
 
 
 def test_coordinates_are_not_shifted() -> None:
@@ -194,9 +194,9 @@ def test_ego_route_files_are_checked_first(tmp_path: Path) -> None:
         ego_route_edges(DATA / "detour_routes.rou.xml", DATA / "detour_routes.rou.xml", "detour")
 
 
-def test_read_routes_keeps_only_routes() -> None:
-    assert read_routes(DATA / "detour_routes.rou.xml") == {"detour": DETOUR}
-    assert read_routes(DATA / "detour_trips.rou.xml") == {}
+def test_route_file_routes_are_only_its_routes() -> None:
+    assert {k: v.edges for k, v in read_route_file(DATA / "detour_routes.rou.xml").routes.items()} == {"detour": DETOUR}
+    assert read_route_file(DATA / "detour_trips.rou.xml").routes == {}
 
 
 @pytest.mark.parametrize(
