@@ -172,6 +172,8 @@ def test_bad_input(tmp_path: Path) -> None:
         RoadTask({"decision_interval_s": 0.25})
     with pytest.raises(ValueError, match="unknown RoadConfig key"):
         RoadTask({"netwrok": "bends"})
+    with pytest.raises(ValueError, match=r"RoadConfig.action_mode: expected one of \('continuous', 'meta', 'lane'\)"):
+        RoadTask({"action_mode": "steer"})
 
 
 def test_bad_actions(make_env: Callable[..., gym.Env]) -> None:
@@ -183,6 +185,15 @@ def test_bad_actions(make_env: Callable[..., gym.Env]) -> None:
         env.step(1.5)
     env.step(np.int64(0))
     env.step(np.array([3]))
+
+
+def test_bad_lane_actions(make_env: Callable[..., gym.Env]) -> None:
+    lane = make_env("eadrl/RoadHighway-v0", config={"action_mode": "lane"})
+    lane.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must have shape \(2,\), got \(1,\)"):
+        lane.step(np.array([0.5]))
+    with pytest.raises(ValueError, match="action must be finite"):
+        lane.step(np.array([0.0, np.nan]))
 
 
 def test_meta_actions_change_lane_and_speed(make_env: Callable[..., gym.Env]) -> None:
