@@ -30,6 +30,7 @@ import traci.constants as tc
 
 from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
+from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.conflicts import CarState, ConflictSnapshot, ConflictTracker
 from eadrl.envs.road.crash import centre_from_front, classify_crash
 from eadrl.envs.road.route import LaneInfo, RouteGeometry, curve_speed_m_s
@@ -130,9 +131,10 @@ class Sensor:
     :param route: the ego's route
     :param lanes: lane table of the network
     :param params: the ego's dimensions
+    :param config: the task's settings (ranges, previews)
     """
 
-    def __init__(self, route: RouteGeometry, lanes: dict[str, LaneInfo], params: BicycleParams, config: Any) -> None:
+    def __init__(self, route: RouteGeometry, lanes: dict[str, LaneInfo], params: BicycleParams, config: RoadConfig) -> None:
         self.route, self.lanes, self.params, self.config = route, lanes, params, config
         self.conflicts = ConflictTracker()
         self.reset(2.5)
