@@ -32,8 +32,8 @@ from gymnasium import spaces
 
 import eadrl  # noqa: F401  (registers the env ids)
 from eadrl.algorithms import DRL, EADRL
-from eadrl.common.classic_buffer import ClassicBehaviourReplayBuffer
-from eadrl.common.classifier import ObservedBehaviourClassifier
+from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
+from eadrl.algorithms.common.classifier import ObservedBehaviourClassifier
 
 
 def best_us_per_call(func: Callable[[], Any], calls: int) -> float:

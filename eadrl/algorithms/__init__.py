@@ -13,12 +13,13 @@ if TYPE_CHECKING:
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
     from eadrl.algorithms.d2rl import D2RLStyle
-    from eadrl.algorithms.eadrl import DRL, EADRL
+    from eadrl.algorithms.drl import DRL
+    from eadrl.algorithms.eadrl import EADRL
 
 #: algorithm name -> "module:class" of every algorithm the commands train and load
 ALGORITHMS: dict[str, str] = {
     "EADRL": "eadrl.algorithms.eadrl:EADRL",
-    "DRL": "eadrl.algorithms.eadrl:DRL",
+    "DRL": "eadrl.algorithms.drl:DRL",
     "D2RL-style": "eadrl.algorithms.d2rl:D2RLStyle",
     "TD3": "stable_baselines3:TD3",
     "SAC": "stable_baselines3:SAC",

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from eadrl.common.buffers import ActiveTransitionReplayBuffer
-from eadrl.common.classic_buffer import ClassicBehaviourReplayBuffer
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 
 OBS = spaces.Box(-10.0, 10.0, shape=(2,), dtype=np.float32)
 ACT = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)

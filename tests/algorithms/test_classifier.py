@@ -7,7 +7,7 @@ import pytest
 from gymnasium import spaces
 from stable_baselines3.common.env_util import make_vec_env
 
-from eadrl.common.classifier import (
+from eadrl.algorithms.common.classifier import (
     UNKNOWN,
     ActionGrid,
     KeyedRows,

@@ -16,7 +16,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from eadrl.algorithms import DRL, EADRL
-from eadrl.common.classic_buffer import ClassicBehaviourReplayBuffer
+from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv
 from tests.algorithms.envs import ActionRecorder, PartitionedEnv
 from tests.envs.common.test_vec_env import ToyLineParallelEnv

@@ -14,7 +14,7 @@ from stable_baselines3 import TD3
 from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
-from eadrl.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv
 from tests.envs.common.test_vec_env import ToyLineParallelEnv
 

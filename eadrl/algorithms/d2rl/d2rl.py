@@ -38,9 +38,9 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.vec_env import VecNormalize
 
-from eadrl.algorithms.eadrl.eadrl import DRL
-from eadrl.algorithms.eadrl.policies import TD3Policy
-from eadrl.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.drl.drl import DRL
+from eadrl.algorithms.common.policies import TD3Policy
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 
 SelfD2RLStyle = TypeVar("SelfD2RLStyle", bound="D2RLStyle")
 
@@ -54,7 +54,7 @@ class ReconnectedReplayBuffer(ActiveTransitionReplayBuffer):
     Envs reach critical states at different steps, so transitions are stored one per row in a single column
     whatever ``n_envs`` is; ``add`` is not used (the algorithm calls :meth:`add_reconnected`).
 
-    Parameters as :class:`~eadrl.common.buffers.ActiveTransitionReplayBuffer` (``n_envs`` is accepted and ignored;
+    Parameters as :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer` (``n_envs`` is accepted and ignored;
     ``optimize_memory_usage`` is not supported: the next observation of a row is not the next row's).
     """
 
@@ -174,7 +174,7 @@ class D2RLStyle(DRL):
     No gradient step is taken while the buffer holds no reconnected transition. ``predict`` is the learned policy;
     :meth:`predict_hybrid` gives the executed behaviour (learner where critical, default controller elsewhere).
 
-    DRL parameters as :class:`~eadrl.algorithms.eadrl.eadrl.DRL` (``replay_buffer_class`` must be a
+    DRL parameters as :class:`~eadrl.algorithms.drl.drl.DRL` (``replay_buffer_class`` must be a
     :class:`ReconnectedReplayBuffer` (sub)class; ``n_steps`` must be 1 -- the reconnection sets the horizon).
 
     :param criticality_key: info key of the per-step criticality, or a path of keys into nested dicts

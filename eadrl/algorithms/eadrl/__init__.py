@@ -1,6 +1,6 @@
-"""EADRL and the DRL baseline (TD3 subclasses)."""
+"""EADRL, a TD3 subclass with a function learning stage on classic behaviours."""
 
-from eadrl.algorithms.eadrl.eadrl import DRL, EADRL, SWITCH_REASONS
-from eadrl.algorithms.eadrl.policies import MlpPolicy
+from eadrl.algorithms.common.policies import MlpPolicy
+from eadrl.algorithms.eadrl.eadrl import EADRL, SWITCH_REASONS
 
-__all__ = ["DRL", "EADRL", "SWITCH_REASONS", "MlpPolicy"]
+__all__ = ["EADRL", "SWITCH_REASONS", "MlpPolicy"]

@@ -3,7 +3,7 @@
 ``TD3("MlpPolicy", SharedPolicyVecEnv(parallel_env), replay_buffer_class=ActiveTransitionReplayBuffer)`` trains
 every controlled vehicle with one network. An agent that finishes before the others leaves its slot *inactive*
 until the whole episode ends; ``infos[i]["active"]`` marks the transitions that are real, and
-:class:`~eadrl.common.buffers.ActiveTransitionReplayBuffer` samples only those.
+:class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer` samples only those.
 """
 
 from __future__ import annotations

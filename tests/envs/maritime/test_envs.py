@@ -14,7 +14,7 @@ from stable_baselines3 import TD3
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import eadrl  # noqa: F401  (registers the ids)
-from eadrl.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.envs import ENV_IDS
 from eadrl.envs.common.trace import EPISODE_COLUMNS, STEP_COLUMNS, TraceRecorder, read_table
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv

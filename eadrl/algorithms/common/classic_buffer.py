@@ -4,7 +4,7 @@ The paper's pool "saves only the states and actions that can represent a series 
 (Zhao et al. 2024, Methods). Here it is a table with one entry per (state sub-space, action sub-space) pair next
 to the ordinary ring buffer that the optimisation stage fills, so ``save_replay_buffer``/``load_replay_buffer``
 and ``CheckpointCallback(save_replay_buffer=True)`` carry both. Being an
-:class:`~eadrl.common.buffers.ActiveTransitionReplayBuffer`, it skips transitions flagged ``info["active"] is
+:class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`, it skips transitions flagged ``info["active"] is
 False`` (finished vessels of a multi-vessel VecEnv) in the table and in the ring.
 
 How an entry is updated when its pair is visited again (our choice; the paper does not say):
@@ -34,8 +34,8 @@ from numpy.typing import NDArray
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
-from eadrl.common.buffers import ActiveTransitionReplayBuffer
-from eadrl.common.classifier import KeyedRows
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.classifier import KeyedRows
 
 
 class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):

@@ -1,0 +1,144 @@
+"""General DRL, the paper's baseline: TD3 with Gaussian exploration noise and the project's replay buffer."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise, NormalActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.td3.td3 import TD3
+
+from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.legacy import register_legacy_modules
+from eadrl.algorithms.common.policies import MlpPolicy, TD3Policy
+
+SelfDRL = TypeVar("SelfDRL", bound="DRL")
+
+
+def check_finite(name: str, value: float, low: float, high: float = math.inf) -> None:
+    """Raise ``ValueError`` unless ``value`` is a finite number in [low, high]."""
+    if not (isinstance(value, int | float) and math.isfinite(value) and low <= value <= high):
+        raise ValueError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
+
+
+class DRL(TD3):
+    """General DRL, the paper's baseline: TD3 with Gaussian exploration noise, the networks and settings of EADRL.
+
+    It differs from SB3's TD3 only by its defaults: exploration noise N(0, ``exploration_noise_std``) on the
+    scaled action when ``action_noise`` is None (TD3's default is no noise at all; 0.1 is rl-zoo3's TD3 setting
+    for Pendulum and the continuous-control envs) and :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`
+    (identical to ReplayBuffer without ``info["active"]``) so finished vessels of a multi-vessel VecEnv are skipped.
+
+    TD3 parameters as :class:`stable_baselines3.TD3`: policy, env, learning_rate, buffer_size, learning_starts,
+    batch_size, tau, gamma, train_freq, gradient_steps, action_noise, replay_buffer_class, replay_buffer_kwargs,
+    optimize_memory_usage, n_steps, policy_delay, target_policy_noise, target_noise_clip, stats_window_size,
+    tensorboard_log, policy_kwargs, verbose, seed, device.
+
+    :param exploration_noise_std: std of the Gaussian exploration noise on scaled actions, used when
+        ``action_noise`` is None (0 disables it)
+    :param _init_setup_model: whether to build the networks at creation
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MlpPolicy}
+    policy: TD3Policy
+
+    def __init__(
+        self,
+        policy: str | type[TD3Policy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        exploration_noise_std: float = 0.1,
+        replay_buffer_class: type[ReplayBuffer] | None = ActiveTransitionReplayBuffer,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
+        policy_delay: int = 2,
+        target_policy_noise: float = 0.2,
+        target_noise_clip: float = 0.5,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        super().__init__(
+            policy=policy,
+            env=env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
+            policy_delay=policy_delay,
+            target_policy_noise=target_policy_noise,
+            target_noise_clip=target_noise_clip,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        check_finite("exploration_noise_std", exploration_noise_std, 0.0)
+        self.exploration_noise_std = float(exploration_noise_std)
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        # Here rather than in __init__: ``load`` builds the model without an env and sets the spaces afterwards.
+        if not isinstance(self.observation_space, spaces.Box) or len(self.observation_space.shape) != 1:
+            raise ValueError(f"{type(self).__name__} needs a flat Box observation space, got {self.observation_space}")
+        if self.action_noise is None and self.exploration_noise_std > 0:
+            action_dim = get_action_dim(self.action_space)
+            self.action_noise = NormalActionNoise(np.zeros(action_dim), np.full(action_dim, self.exploration_noise_std))
+        super()._setup_model()
+
+    @classmethod
+    def load(cls, path: Any, env: GymEnv | None = None, device: th.device | str = "auto", **kwargs: Any) -> Any:
+        """SB3's ``load``; models saved before the helpers moved to ``eadrl.algorithms.common`` load too."""
+        register_legacy_modules()
+        return super().load(path, env=env, device=device, **kwargs)
+
+    def learn(
+        self: SelfDRL,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "DRL",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfDRL:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
