@@ -38,9 +38,9 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.vec_env import VecNormalize
 
-from eadrl.algorithms.drl.drl import DRL
-from eadrl.algorithms.common.policies import TD3Policy
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
+from eadrl.algorithms.common.policies import TD3Policy
+from eadrl.algorithms.drl.drl import DRL
 
 SelfD2RLStyle = TypeVar("SelfD2RLStyle", bound="D2RLStyle")
 

@@ -15,23 +15,20 @@ only overrides the rollout hooks (``_sample_action``, ``_store_transition``, ``_
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, Literal, TypeVar, cast
+from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.noise import ActionNoise, NormalActionNoise
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.td3.td3 import TD3
 
-from eadrl.algorithms.common.policies import TD3Policy
-from eadrl.algorithms.drl.drl import DRL, check_finite
-from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.algorithms.common.classifier import ObservedBehaviourClassifier, declared_partition
+from eadrl.algorithms.common.policies import TD3Policy
+from eadrl.algorithms.drl.drl import DRL, check_finite
 
 SelfEADRL = TypeVar("SelfEADRL", bound="EADRL")
 
