@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import math
+import pathlib
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -120,10 +122,21 @@ class DRL(TD3):
         super()._setup_model()
 
     @classmethod
-    def load(cls, path: Any, env: GymEnv | None = None, device: th.device | str = "auto", **kwargs: Any) -> Any:
+    def load(
+        cls: type[SelfDRL],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfDRL:
         """SB3's ``load``; models saved before the helpers moved to ``eadrl.algorithms.common`` load too."""
         register_legacy_modules()
-        return super().load(path, env=env, device=device, **kwargs)
+        return super().load(
+            path, env, device, custom_objects, print_system_info=print_system_info, force_reset=force_reset, **kwargs
+        )
 
     def learn(
         self: SelfDRL,
