@@ -21,6 +21,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
+from eadrl.envs.common.features import ClassicManoeuvres
 from eadrl.envs.common.task import TRUNCATION_REASONS, NavigationTask
 
 
@@ -95,6 +96,11 @@ class _TaskEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     def behaviour_partition(self):
         """The task's declared behaviour partition (read by the EADRL classifier), or None."""
         return self.task.partition
+
+    @property
+    def classic_manoeuvres(self) -> ClassicManoeuvres | None:
+        """The task's declared classic manoeuvres (EADRL's classic actions) in this env's action units, or None."""
+        return self.task.manoeuvres
 
     @property
     def observation_layout(self):
@@ -191,6 +197,12 @@ class JointNavigationEnv(_TaskEnv):
         self._action_shape = (self.n_agents * len(self.task.action_features),)
         self.action_space = spaces.Box(-1.0, 1.0, shape=self._action_shape, dtype=np.float32)
         self._last_obs = np.zeros((self.n_agents, dim), dtype=np.float32)
+
+    @property
+    def classic_manoeuvres(self) -> ClassicManoeuvres | None:
+        """The task's classic manoeuvres with one controlled vehicle, else None: they are one vehicle's actions, and
+        a joint action is one per vehicle (use the parallel env for per-vehicle manoeuvres)."""
+        return self.task.manoeuvres if self.n_agents == 1 else None
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

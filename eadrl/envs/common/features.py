@@ -4,7 +4,9 @@ An env declares every entry of its observation vector as a :class:`Feature` (nam
 normalise it to [-1, 1]). It may also declare a :class:`BehaviourPartition`: for chosen features, the boundaries
 that the task itself draws (for the sea, COLREGs bearing sectors, distance bands around the ship domain,
 cross-track bands). The EADRL observed-behaviour classifier reads this partition; an env that declares none
-still works (the classifier then learns its boundaries from data).
+still works (the classifier then learns its boundaries from data). Next to it the task may name its
+:class:`ClassicManoeuvres` (hold course, a starboard turn, change lane left, brake, ...), the actions EADRL's
+classifier snaps to; without them EADRL falls back to a grid over the action box.
 """
 
 from __future__ import annotations
@@ -145,3 +147,79 @@ class BehaviourPartition:
         """Human-readable cell of one observation, one label per partitioned feature."""
         idx = self.cell_indices(normalised_obs)
         return tuple(b.labels[int(k)] for b, k in zip(self.bins, idx, strict=True))
+
+
+@dataclass(frozen=True, eq=False)
+class ClassicManoeuvres:
+    """The task's classic manoeuvres: named actions in the env's action units (what EADRL's classifier snaps to).
+
+    :param names: one unique, non-empty name per manoeuvre (``"hold_course"``, ``"change_left"``), at least two
+    :param actions: (M, A) one action per name, in the env's action units (inside its action box); stored as a
+        read-only float32 copy
+    :param descriptions: what each manoeuvre does, in physical units; empty or one per name
+    """
+
+    names: tuple[str, ...]
+    actions: NDArray[np.float32]
+    descriptions: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        names = tuple(self.names)
+        if len(names) < 2:
+            raise ValueError(f"classic manoeuvres: need at least 2, got {len(names)} ({list(names)})")
+        if not all(isinstance(n, str) and n for n in names):
+            raise ValueError(f"classic manoeuvres: names must be non-empty strings, got {list(names)}")
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"classic manoeuvres: duplicate names {duplicates}")
+        try:
+            actions = np.array(self.actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"classic manoeuvres: actions must be a 2-D float array, got {self.actions!r}") from None
+        if actions.ndim != 2 or actions.shape[1] == 0:
+            raise ValueError(f"classic manoeuvres: actions must be a 2-D array (M, A) with A >= 1, got shape {actions.shape}")
+        if actions.shape[0] != len(names):
+            raise ValueError(f"classic manoeuvres: {len(names)} names but {actions.shape[0]} action rows")
+        if not np.all(np.isfinite(actions)):
+            bad = [n for n, row in zip(names, actions, strict=True) if not np.all(np.isfinite(row))]
+            raise ValueError(f"classic manoeuvres: non-finite action of {bad}")
+        descriptions = tuple(self.descriptions)
+        if descriptions and len(descriptions) != len(names):
+            raise ValueError(f"classic manoeuvres: {len(names)} names but {len(descriptions)} descriptions (none or one each)")
+        stored = actions.astype(np.float32)
+        stored.flags.writeable = False
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "actions", stored)
+        object.__setattr__(self, "descriptions", descriptions)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def check(self, action_space: spaces.Box | spaces.Discrete) -> None:
+        """Check that every manoeuvre is an action of ``action_space``.
+
+        A Box: one entry per dimension, inside [low, high]; a Discrete (the road's meta actions, an (M, 1) column of
+        indices): an integer in [start, start + n).
+
+        :raises ValueError: naming the manoeuvre, the entry and the bound it breaks
+        """
+        if isinstance(action_space, spaces.Discrete):
+            shape: tuple[int, ...] = (1,)
+            low = np.array([action_space.start], dtype=np.float64)
+            high = low + (action_space.n - 1)
+        elif isinstance(action_space, spaces.Box):
+            shape = action_space.shape
+            low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
+        else:
+            raise ValueError(f"classic manoeuvres: need a Box or Discrete action space, got {action_space}")
+        width = self.actions.shape[1]
+        if shape != (width,):
+            raise ValueError(f"classic manoeuvres: actions have {width} entries, the action space has shape {shape}")
+        for name, action in zip(self.names, self.actions.astype(np.float64), strict=True):
+            for i, value in enumerate(action.tolist()):
+                if value < low[i]:
+                    raise ValueError(f"classic manoeuvre {name!r}: entry {i} = {value:g} is below the low bound {low[i]:g}")
+                if value > high[i]:
+                    raise ValueError(f"classic manoeuvre {name!r}: entry {i} = {value:g} is above the high bound {high[i]:g}")
+                if isinstance(action_space, spaces.Discrete) and not value.is_integer():
+                    raise ValueError(f"classic manoeuvre {name!r}: {value:g} is not an index of {action_space}")

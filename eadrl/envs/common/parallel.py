@@ -18,6 +18,7 @@ from pettingzoo import ParallelEnv
 
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.env import EpisodeBook, checked_render_mode, validate_actions
+from eadrl.envs.common.features import ClassicManoeuvres
 from eadrl.envs.common.task import TRUNCATION_REASONS, NavigationTask
 
 
@@ -50,6 +51,11 @@ class ParallelNavigationEnv(ParallelEnv):
     def behaviour_partition(self):
         """The task's declared behaviour partition, or None."""
         return self.task.partition
+
+    @property
+    def classic_manoeuvres(self) -> ClassicManoeuvres | None:
+        """The task's declared classic manoeuvres, one agent's actions (in :meth:`action_space`), or None."""
+        return self.task.manoeuvres
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self._observation_space

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
-from eadrl.envs.common.features import BehaviourPartition, Feature, ObservationLayout
+from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, ObservationLayout
 
 #: Outcomes that end an agent's episode by truncation (the state is not terminal; value bootstrapping applies).
 TRUNCATION_REASONS: frozenset[str] = frozenset({"timeout"})
@@ -28,7 +28,8 @@ class NavigationTask(ABC):
 
     Subclasses declare :attr:`config_class`, :attr:`termination_reasons` and :attr:`reward_term_names`, build
     :attr:`layout`, :attr:`partition` and :attr:`action_features` in ``__init__`` and implement the abstract
-    methods. Reward terms are unweighted; the drivers weight them with ``config.reward_weights``.
+    methods; they may name their classic manoeuvres (:attr:`manoeuvres`). Reward terms are unweighted; the drivers
+    weight them with ``config.reward_weights``.
     """
 
     config_class: ClassVar[type[EnvConfig]]
@@ -48,6 +49,12 @@ class NavigationTask(ABC):
         if unknown:
             raise ValueError(f"reward_weights: unknown term(s) {unknown}; terms: {', '.join(self.reward_term_names)}")
         self.reward_weights = np.array([float(weights.get(name, 0.0)) for name in self.reward_term_names])
+
+    @property
+    def manoeuvres(self) -> ClassicManoeuvres | None:
+        """The task's classic manoeuvres, in its normalised action units (EADRL's classic actions, as
+        :attr:`partition` gives its classic states), or None (the default: EADRL falls back to an action grid)."""
+        return None
 
     @property
     @abstractmethod

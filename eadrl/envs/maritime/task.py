@@ -14,6 +14,10 @@ zero action is plain LOS path following, which makes LOS the natural no-avoidanc
 actor a wide flat region around "follow the path" (|a[0]| < 0.3 offsets the course by under 1.7 deg) while still
 reaching the full offset: with the linear map half of TD3's no-threat steps had saturated heading actions and
 the bundled model's heading swung by 25 deg; the cube alone took TD3 from success 0.62 to 0.85 (issue 9).
+The classic manoeuvres (:attr:`MaritimeTask.manoeuvres`, EADRL's classic actions) are actions of this map: hold
+course (the zero action), 10, 20 and 35 deg to starboard and 20 deg to port of the LOS course at cruise speed, slow
+down and stop on the LOS course (``a[1]`` = -0.5 and -1: the cruise speed less half and all of
+``max_speed_change_m_s``).
 
 Reward, term by term (unweighted values; weights in ``config.reward_weights``, sum = the step reward):
 
@@ -49,7 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig, setting
-from eadrl.envs.common.features import BehaviourPartition, Feature, FeatureBins, ObservationLayout
+from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
 from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.maritime.autopilot import SUPPLY_VESSEL_GAINS, AutopilotGains, HeadingSpeedAutopilot, default_gains
@@ -98,6 +102,11 @@ _GIVE_WAY, _STAND_ON = int(Role.GIVE_WAY), int(Role.STAND_ON)
 #: course of a COLREGs-compliant scripted vessel while it gives way, from its path tangent (our choice: a turn
 #: clearly apparent to the other vessel, Rule 8, and large enough to pass astern in the generated crossings)
 SCRIPTED_GIVE_WAY_TURN_RAD = np.deg2rad(35.0)
+#: the course changes among the classic manoeuvres: offset from the LOS course at cruise speed, positive to
+#: starboard [deg] (turns of about 10, 20 and 35 deg to starboard, Rules 8 and 14-16, and one to port)
+CLASSIC_TURNS_DEG: dict[str, float] = {"starboard_10": 10.0, "starboard_20": 20.0, "starboard_35": 35.0, "port_20": -20.0}
+#: ``a[1]`` of the classic ``slow_down`` and ``stop`` on the LOS course: half and all of the action's speed range
+CLASSIC_SLOW_DOWN_ACTION, CLASSIC_STOP_ACTION = -0.5, -1.0
 #: observation of an empty target slot: not present, far (scaled by the observation range), no risk, CPA in the past
 _ABSENT_TARGET = np.zeros(len(TARGET_FEATURES))
 _ABSENT_TARGET[[SLOT["clearance_m"], SLOT["dcpa_m"]]] = 1.0  # times the observation range (set per task)
@@ -312,6 +321,7 @@ class MaritimeTask(NavigationTask):
         )
         self.layout = self._build_layout()
         self.partition = self._build_partition()
+        self._manoeuvres = self._build_manoeuvres()
         far = cfg.observation_range_m
         self._absent_scale = np.ones(len(TARGET_FEATURES))
         self._absent_scale[[SLOT["clearance_m"], SLOT["dcpa_m"]]] = far
@@ -396,6 +406,34 @@ class MaritimeTask(NavigationTask):
                 ),
             ],
         )
+
+    def _build_manoeuvres(self) -> ClassicManoeuvres:
+        """Hold course, the :data:`CLASSIC_TURNS_DEG` (a turn beyond ``max_heading_offset_deg`` clipped to it), slow
+        down and stop, through the task's own action map."""
+        cfg = self.config
+        names, actions = ["hold_course"], [(0.0, 0.0)]
+        descriptions = ["the LOS course at cruise speed (plain path following)"]
+        for name, offset_deg in CLASSIC_TURNS_DEG.items():
+            side = "starboard" if offset_deg > 0 else "port"
+            turn_deg = min(abs(offset_deg), cfg.max_heading_offset_deg)
+            clipped = f" ({abs(offset_deg):g} deg clipped to max_heading_offset_deg)" if turn_deg < abs(offset_deg) else ""
+            names.append(name)
+            actions.append((float(self.heading_action(np.deg2rad(offset_deg))), 0.0))
+            descriptions.append(f"{turn_deg:g} deg to {side} of the LOS course{clipped} at cruise speed")
+        for name, speed_action in (("slow_down", CLASSIC_SLOW_DOWN_ACTION), ("stop", CLASSIC_STOP_ACTION)):
+            change = -speed_action * cfg.max_speed_change_m_s
+            text = f"the LOS course, speed reference cruise - {change:g} m/s, not below {cfg.min_speed_m_s:g} m/s"
+            if name == "stop":
+                text += f" (the action's lowest: a standstill only at a cruise speed <= {change:g} m/s and min_speed_m_s 0)"
+            names.append(name)
+            actions.append((0.0, speed_action))
+            descriptions.append(text)
+        return ClassicManoeuvres(tuple(names), np.array(actions), tuple(descriptions))
+
+    @property
+    def manoeuvres(self) -> ClassicManoeuvres:
+        """Hold course, starboard turns of 10, 20 and 35 deg and a 20 deg port turn off the LOS course, slow down, stop."""
+        return self._manoeuvres
 
     def heading_offset_rad(self, heading_action: NDArray[np.float64]) -> NDArray[np.float64]:
         """Heading offset from the LOS course for ``a[0]`` values in [-1, 1] (the action map) [rad]."""

@@ -8,6 +8,7 @@ parallel through ``SubprocVecEnv``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -17,6 +18,7 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.env import NavigationEnv
+from eadrl.envs.common.features import ClassicManoeuvres
 from eadrl.envs.road.config import META_ACTIONS
 from eadrl.envs.road.task import RoadTask
 
@@ -57,6 +59,14 @@ class RoadEnv(NavigationEnv):
         super().__init__(config, render_mode, **task_kwargs)
         if self.task.config.action_mode == "meta":
             self.action_space = spaces.Discrete(len(META_ACTIONS))  # type: ignore[assignment]
+
+    @property
+    def classic_manoeuvres(self) -> ClassicManoeuvres | None:
+        """The task's classic manoeuvres in this env's action units: with meta actions, a column of their indices."""
+        manoeuvres = self.task.manoeuvres
+        if manoeuvres is None or not isinstance(self.action_space, spaces.Discrete):
+            return manoeuvres
+        return dataclasses.replace(manoeuvres, actions=np.rint((manoeuvres.actions + 1.0) * 2.0))  # code -1 + 0.5 k
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if isinstance(self.action_space, spaces.Discrete):  # the task takes the meta action's normalised code

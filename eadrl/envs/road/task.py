@@ -24,6 +24,9 @@ bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed
 (SMARTS's lane-with-continuous-speed action, as a continuous box): ``a[0]`` the acceleration as above; ``a[1]``
 beyond +-:data:`LANE_ACTION_THRESHOLD` changes a lane to the left (+) or right, else the ego keeps the centre of its
 lane, steered by the same lane-centring law; the route's lane changes are made by themselves as in the meta mode.
+The classic manoeuvres (:attr:`RoadTask.manoeuvres`, EADRL's classic actions) keep lane, change left, change right,
+speed up and brake are the meta actions in the meta mode and ``a = (0, 0)``, ``(0, +1)``, ``(0, -1)``, ``(+0.5, 0)``,
+``(-0.5, 0)`` in the lane mode; the continuous mode has none (no fixed steering command changes or keeps a lane).
 
 Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
 centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
@@ -61,7 +64,7 @@ import traci.constants as tc
 from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
-from eadrl.envs.common.features import BehaviourPartition, Feature, FeatureBins, ObservationLayout
+from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
@@ -117,6 +120,13 @@ SETTLED_OFFSET_M = 0.6
 #: in its lane (SMARTS's lane-with-continuous-speed action has a lane change of -1 / 0 / +1; the dead zone keeps the
 #: ego off the lane lines, where SUMO's drivers of the other lane do not see it)
 LANE_ACTION_THRESHOLD = 0.5
+#: throttle / brake fraction of the classic ``speed_up`` and ``brake`` of the lane mode: 1.5 / 4 m/s^2 at the
+#: defaults, ordinary driving (SUMO's default passenger car accelerates at 2.6 and brakes at 4.5 m/s^2)
+CLASSIC_THROTTLE_FRACTION = 0.5
+#: the classic manoeuvres of the road: their names, and the meta action each is in the meta mode
+CLASSIC_META_ACTIONS: dict[str, str] = {
+    "keep_lane": "keep", "change_left": "left", "change_right": "right", "speed_up": "faster", "brake": "slower",
+}  # fmt: skip
 #: distance cap of the route-guidance feature [m]
 GUIDANCE_RANGE_M = 500.0
 
@@ -184,6 +194,7 @@ class RoadTask(NavigationTask):
         self._action_columns = tuple(f"action_{f.name}" for f in self.action_features)
         self.layout = self._build_layout()
         self.partition = self._build_partition()
+        self._manoeuvres = self._build_manoeuvres()
         self.session = SumoSession(cfg.backend, cfg.gui)  # starts SUMO (and claims libsumo) at the first reset
         self.api: Any = None
         self.scenario: Scenario = Scenario()
@@ -310,6 +321,45 @@ class RoadTask(NavigationTask):
                 FeatureBins("signal_state", (0.5, 1.5, 2.5), ("no_signal", "green", "yellow", "red")),
             ],
         )
+
+    def _build_manoeuvres(self) -> ClassicManoeuvres | None:
+        """Keep lane, change left, change right, speed up and brake as this action mode's actions (none in the
+        continuous mode)."""
+        cfg = self.config
+        names = tuple(CLASSIC_META_ACTIONS)
+        actions: list[tuple[float, ...]]
+        if cfg.action_mode == "meta":  # the task's code of meta action k is -1 + 0.5 k (RoadEnv's index k)
+            actions = [(-1.0 + 0.5 * META_ACTIONS.index(meta),) for meta in CLASSIC_META_ACTIONS.values()]
+            step = f"{cfg.meta_speed_step_m_s:g} m/s"
+            descriptions = (
+                "meta 'keep': centred in the target lane, holding the target speed",
+                "meta 'left': the target lane one to the left",
+                "meta 'right': the target lane one to the right",
+                f"meta 'faster': the target speed {step} up",
+                f"meta 'slower': the target speed {step} down",
+            )
+        elif cfg.action_mode == "lane":
+            throttle, edge = CLASSIC_THROTTLE_FRACTION, f"{LANE_ACTION_THRESHOLD:g}"
+            # a[1] = +-1: halfway between a change and keep_lane's 0 lies the mode's own threshold
+            actions = [(0.0, 0.0), (0.0, 1.0), (0.0, -1.0), (throttle, 0.0), (-throttle, 0.0)]
+            descriptions = (
+                "centred in its lane, the speed held",
+                f"over to the lane on the left (a[1] beyond +{edge}), the speed held",
+                f"over to the lane on the right (a[1] beyond -{edge}), the speed held",
+                f"accelerate at {throttle * cfg.max_accel_m_s2:g} m/s^2 in the lane",
+                f"brake at {throttle * cfg.max_decel_m_s2:g} m/s^2 in the lane",
+            )
+        else:
+            # No fixed (acceleration, steering) action changes or even keeps a lane: a held steering fraction turns
+            # the car in circles, a lane change needs a steer-and-counter-steer sequence and keeping a lane through
+            # a bend needs the bend's steering. So the continuous mode declares none (EADRL uses its action grid).
+            return None
+        return ClassicManoeuvres(names, np.array(actions), descriptions)
+
+    @property
+    def manoeuvres(self) -> ClassicManoeuvres | None:
+        """Keep lane, change left / right, speed up, brake in the lane and meta modes; None in the continuous mode."""
+        return self._manoeuvres
 
     @property
     def n_controlled(self) -> int:
