@@ -1,4 +1,5 @@
-"""Tiny envs for the algorithm tests: a declared behaviour partition, a step-counted criticality, an action recorder."""
+"""Tiny envs for the algorithm tests: a declared behaviour partition and manoeuvres, a step-counted criticality,
+an action recorder."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from eadrl.envs.common.features import BehaviourPartition, Feature, FeatureBins, ObservationLayout
+from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
 
 
 def demo_layout() -> ObservationLayout:
@@ -60,6 +61,14 @@ class PartitionedEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state = np.clip(self._state + np.array([0.1 * a, 0.0, 0.05 * a]) + drift, -1.0, 1.0).astype(np.float32)
         self._t += 1
         return self._state.copy(), -abs(float(self._state[0])), False, self._t >= self.episode_steps, {}
+
+
+class ManoeuvringEnv(PartitionedEnv):
+    """:class:`PartitionedEnv` that also declares three classic manoeuvres, as the project's envs do."""
+
+    def __init__(self, episode_steps: int = 20) -> None:
+        super().__init__(episode_steps)
+        self.classic_manoeuvres = ClassicManoeuvres(("back", "hold", "push"), np.array([[-1.5], [0.0], [0.6]]))
 
 
 class RiskCountEnv(gym.Env[np.ndarray, np.ndarray]):

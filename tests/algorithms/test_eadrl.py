@@ -1,4 +1,5 @@
-"""EADRL: stage 1 acts and stores classic behaviours, the elastic switch, save/load, continuation, VecEnvs."""
+"""EADRL: stage 1 acts on classic behaviours and keeps every transition, the elastic switch and hand-off,
+save/load, continuation, VecEnvs."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from eadrl.algorithms import DRL, EADRL
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv
-from tests.algorithms.envs import ActionRecorder, PartitionedEnv
+from tests.algorithms.envs import ActionRecorder, ManoeuvringEnv, PartitionedEnv
 from tests.envs.common.test_vec_env import ToyLineParallelEnv
 
 TINY: dict[str, Any] = {
@@ -56,32 +57,41 @@ def capture_logs(model: EADRL) -> CaptureOutput:
     return output
 
 
-def test_stage_one_executes_classic_actions_and_stores_classic_states() -> None:
+def test_stage_one_executes_classic_actions_and_keeps_every_raw_transition() -> None:
     recorder = ActionRecorder(PartitionedEnv())
-    model = tiny_eadrl(recorder, max_function_learning_steps=10_000)
+    model = tiny_eadrl(recorder, state_partition="declared", max_function_learning_steps=10_000)
     model.learn(300)
     assert model.stage == 1 and model.classifier is not None and model.classifier.declared
-    classifier, table = model.classifier, model.pool.classic
+    classifier, pool = model.classifier, model.pool
     executed = np.array([a for _, a in recorder.records])
     assert len(executed) == 300 and np.isin(executed, GRID).all()  # warm-up and policy actions alike
-    # every stored observation is the classic state of its sub-space, every stored action a classic action
-    state_ids, next_ids = table.column("state_id"), table.column("next_state_id")
-    for ids, column in [(state_ids, "observation"), (next_ids, "next_observation")]:
-        stored = table.column(column)
-        np.testing.assert_array_equal(stored, classifier.classic_states(ids, np.full_like(stored, np.nan)))
-        np.testing.assert_array_equal(classifier.classify_states(stored), ids)
-    np.testing.assert_array_equal(table.column("action"), classifier.classic_actions(table.column("action_id")))
-    # every executed transition was folded into the entry of its (state, action) sub-space pair
+    # every raw transition is in the ring (the earlier pool kept none of them: stage 2 started cold)
+    assert pool.size() == 300
     obs = np.array([o for o, _ in recorder.records], dtype=np.float32)
-    keys = zip(classifier.classify_states(obs).tolist(), classifier.classify_actions(executed / 2.0).tolist(), strict=True)
-    assert (table.lookup(keys) >= 0).all()
-    assert table.column("count").sum() == model.pool.classic_raw_transitions == 300
-    assert model.pool.n_classic_entries <= 6 * 5 and model.pool.size() == 0  # nothing in the ordinary ring
+    np.testing.assert_array_equal(pool.observations[:300, 0], obs)
+    np.testing.assert_array_equal(pool.actions[:300, 0], executed / 2.0)  # scaled
+    # with its sub-space ids: the stored state and next state fall in their ids' sub-spaces
+    np.testing.assert_array_equal(classifier.classify_states(pool.observations[:300, 0]), pool.state_ids[:300, 0])
+    np.testing.assert_array_equal(classifier.classify_states(pool.next_observations[:300, 0]), pool.next_state_ids[:300, 0])
+    np.testing.assert_array_equal(classifier.classify_actions(pool.actions[:300, 0]), pool.action_ids[:300, 0])
+    assert pool.pairs.column("count").sum() == 300 and pool.n_classic_entries <= 6 * 5
+
+
+def test_stage_one_batches_mix_classic_views_and_raw_rows() -> None:
+    model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=10_000, batch_size=64)
+    model.learn(200)
+    assert model.pool.classic_fraction == 0.5  # the documented stage-1 mix
+    batch = model.pool.sample(64)
+    assert model.classifier is not None
+    classic_states = model.classifier.states.states
+    in_classic = [bool((np.abs(classic_states - row).max(axis=1) == 0).any()) for row in batch.observations[:32].numpy()]
+    assert all(in_classic)  # the classic part is made of classic states
 
 
 def test_switch_when_pool_and_critic_loss_settle_is_logged() -> None:
     model = tiny_eadrl(
         PartitionedEnv(),
+        state_partition="declared",
         n_action_bins=3,
         min_function_learning_steps=200,
         max_function_learning_steps=5_000,
@@ -110,9 +120,9 @@ def test_switch_when_pool_and_critic_loss_settle_is_logged() -> None:
     ):
         assert key in output.rows[-1]
     assert output.rows[-1]["eadrl/n_classic_actions"] <= 3
-    # stage 2 stores ordinary transitions in the ring; the table stops growing
-    assert model.pool.size() == 1_000 - model.switch_step
-    assert model.pool.classic_raw_transitions == model.switch_step
+    # one ring for both stages: nothing explored in stage 1 is thrown away at the switch
+    assert model.pool.size() == 1_000
+    assert output.rows[-1]["eadrl/classic_share"] == pytest.approx(0.1)
 
 
 def test_switch_at_max_steps_and_without_function_learning() -> None:
@@ -124,7 +134,8 @@ def test_switch_at_max_steps_and_without_function_learning() -> None:
     assert (direct.stage, direct.switch_step, direct.switch_reason) == (2, 0, "no_function_learning")
     direct.learn(60)
     executed = np.array([a for _, a in recorder.records])
-    assert not np.isin(executed, GRID).all() and direct.pool.n_classic_entries == 0
+    assert not np.isin(executed, GRID).all() and direct.pool.size() == 60
+    assert direct.pool.n_classic_entries > 0  # stage-2 transitions are classified too (the classic share)
 
 
 @pytest.mark.parametrize("stage", [1, 2])
@@ -146,8 +157,8 @@ def test_save_load_round_trip(tmp_path: Path, stage: int) -> None:
     if stage == 1:
         assert np.isin(after, GRID).all()  # stage 1 predicts classic actions
     assert isinstance(loaded.replay_buffer, ClassicBehaviourReplayBuffer)
-    assert loaded.pool.classic.row_of == model.pool.classic.row_of and loaded.pool.size() == model.pool.size()
-    np.testing.assert_array_equal(loaded.pool.classic.column("reward"), model.pool.classic.column("reward"))
+    assert loaded.pool.pairs.row_of == model.pool.pairs.row_of and loaded.pool.size() == model.pool.size()
+    np.testing.assert_array_equal(loaded.pool.state_ids, model.pool.state_ids)
     single, _ = loaded.predict(obs[0], deterministic=True)
     np.testing.assert_array_equal(single, after[0])
     # Without an env (deployment, ``eadrl replay``) the model loads and predicts the same.
@@ -164,10 +175,9 @@ def test_continue_training_resumes_the_stage(tmp_path: Path) -> None:
     model.save_replay_buffer(tmp_path / "pool")
     loaded = EADRL.load(tmp_path / "model", env=PartitionedEnv(), device="cpu")
     loaded.load_replay_buffer(tmp_path / "pool")
-    raw_before = loaded.pool.classic_raw_transitions
     loaded.learn(200, reset_num_timesteps=False)
     assert loaded.num_timesteps == 400 and (loaded.switch_step, loaded.switch_reason) == (300, "max_steps")
-    assert loaded.pool.classic_raw_transitions == raw_before + 100 and loaded.pool.size() == 100
+    assert loaded.pool.size() == 400
     loaded.learn(50)  # a fresh step count does not bring stage 1 back
     assert loaded.stage == 2 and loaded.num_timesteps == 50
 
@@ -177,7 +187,7 @@ def test_vec_env_with_two_envs() -> None:
     model = tiny_eadrl(env, max_function_learning_steps=121, switch_window_steps=10_000)
     model.learn(200)
     assert model.switch_step == 122  # num_timesteps moves by 2; the first count >= 121
-    assert model.pool.classic_raw_transitions == 122 and model.pool.size() * 2 == 200 - 122
+    assert model.pool.size() * 2 == 200
 
 
 def test_inactive_vessel_slots_never_enter_the_pool() -> None:
@@ -192,7 +202,7 @@ def test_inactive_vessel_slots_never_enter_the_pool() -> None:
     model = tiny_eadrl(SharedPolicyVecEnv(ToyLineParallelEnv(max_steps=4)), max_function_learning_steps=10_000)
     model.learn(120, callback=counter)
     assert 0 < counter.active < model.num_timesteps  # some slots were inactive
-    assert model.pool.classic_raw_transitions == counter.active
+    assert model.pool.pairs.column("count").sum() == model.pool.valid_mask.sum() == counter.active
 
 
 def test_eval_callback_and_tensorboard_across_the_switch(tmp_path: Path) -> None:
@@ -204,21 +214,35 @@ def test_eval_callback_and_tensorboard_across_the_switch(tmp_path: Path) -> None
     assert any((tmp_path / "tb").glob("EADRL_1/events.out.tfevents.*"))
 
 
-def test_vec_normalize_stores_raw_classic_states() -> None:
+def test_vec_normalize_classifies_raw_observations() -> None:
     env = VecNormalize(DummyVecEnv([PartitionedEnv]), norm_reward=False)
-    model = tiny_eadrl(env, max_function_learning_steps=10_000)
+    model = tiny_eadrl(env, state_partition="declared", max_function_learning_steps=10_000)
     model.learn(120)
     assert model.classifier is not None
-    stored = model.pool.classic.column("observation")
+    states = model.classifier.states.states
+    assert np.abs(states).max() <= 1.0 and np.abs(states).max() > 0.5  # the env's own coordinates, not normalised ones
     np.testing.assert_array_equal(
-        stored, model.classifier.classic_states(model.pool.classic.column("state_id"), stored * np.nan)
+        model.classifier.classify_states(model.pool.observations[:120, 0]), model.pool.state_ids[:120, 0]
     )
-    assert np.abs(stored).max() <= 1.0  # the env's own coordinates, not normalised ones
+
+
+def test_stage_one_model_loaded_without_its_vec_normalize_acts_the_same(tmp_path: Path) -> None:
+    env = VecNormalize(DummyVecEnv([PartitionedEnv]), norm_reward=False)
+    model = tiny_eadrl(env, max_function_learning_steps=10_000)
+    model.learn(150)
+    assert model.stage == 1
+    raw = np.random.default_rng(1).uniform(-1, 1, size=(32, 3)).astype(np.float32)
+    normalised = env.normalize_obs(raw)  # what a deployment feeds after its own saved VecNormalize
+    before, _ = model.predict(normalised, deterministic=True)
+    model.save(tmp_path / "model")
+    bare = EADRL.load(tmp_path / "model", device="cpu")
+    np.testing.assert_array_equal(bare.predict(normalised, deterministic=True)[0], before)
 
 
 def test_seeded_runs_are_identical() -> None:
     runs = [tiny_eadrl(PartitionedEnv(), seed=3, max_function_learning_steps=80).learn(150) for _ in range(2)]
-    np.testing.assert_array_equal(runs[0].pool.classic.column("reward"), runs[1].pool.classic.column("reward"))
+    np.testing.assert_array_equal(runs[0].pool.rewards, runs[1].pool.rewards)
+    np.testing.assert_array_equal(runs[0].pool.state_ids, runs[1].pool.state_ids)
     for a, b in zip(runs[0].policy.parameters(), runs[1].policy.parameters(), strict=True):
         assert th.equal(a, b)
 
@@ -235,7 +259,7 @@ def test_pendulum_tiny_run() -> None:
     assert model.classifier is not None and not model.classifier.declared
     assert model.stage == 2 and 1 < model.classifier.n_classic_states <= 512
     assert model.pool.n_classic_entries <= model.classifier.n_classic_states * 5
-    assert model.pool.compression_ratio > 1.0 and model.pool.size() == 100
+    assert model.pool.compression_ratio > 1.0 and model.pool.size() == 300
 
 
 def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None:
@@ -265,6 +289,11 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"replay_buffer_class": None}, "needs a ClassicBehaviourReplayBuffer"),
         ({"n_action_bins": 1}, "n_action_bins must be at least 2"),
         ({"state_radius": -1.0}, "state_radius must be a positive"),
+        ({"classic_actions": "lattice"}, "classic_actions must be one of"),
+        ({"function_learning_share": 1.2}, r"function_learning_share must be a finite number in \[0.0, 1.0\]"),
+        ({"function_learning_classic_fraction": -0.5}, "function_learning_classic_fraction must be a finite number"),
+        ({"handoff_steps": -1}, "handoff_steps must be an int of at least 0"),
+        ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
     ],
 )
@@ -276,6 +305,8 @@ def test_bad_arguments_give_clear_errors(kwargs: dict[str, Any], message: str) -
 def test_declared_partition_required_but_missing() -> None:
     with pytest.raises(ValueError, match="state_partition='declared' but the env declares no behaviour_partition"):
         tiny_eadrl("Pendulum-v1", state_partition="declared")
+    with pytest.raises(ValueError, match="classic_actions='declared' but the env declares no classic_manoeuvres"):
+        tiny_eadrl(PartitionedEnv(), classic_actions="declared")
     with pytest.raises(ValueError, match="needs a flat Box observation space"):
         tiny_eadrl(_ImageEnv())
 
@@ -283,3 +314,53 @@ def test_declared_partition_required_but_missing() -> None:
 class _ImageEnv(gym.Env[np.ndarray, np.ndarray]):
     observation_space = gym.spaces.Box(0, 255, shape=(8, 8, 1), dtype=np.uint8)
     action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+
+def test_a_second_learn_restarting_the_count_switches_where_a_fresh_run_does() -> None:
+    # The switch windows used to be reset before SB3 reset its step count, so they stayed anchored at the old count.
+    settings: dict[str, Any] = {"max_function_learning_steps": 10_000, "pool_growth_tolerance": 1e9}
+    fresh = tiny_eadrl(PartitionedEnv(), switch_window_steps=200, critic_loss_tolerance=1e9, **settings)
+    fresh.learn(450)
+    assert fresh.switch_step == 400  # the second window is the first with a loss change to compare
+    again = tiny_eadrl(PartitionedEnv(), switch_window_steps=10_000, critic_loss_tolerance=1e9, **settings)
+    again.learn(300)
+    assert again.stage == 1
+    again.switch_window_steps = 200
+    again.learn(450)  # reset_num_timesteps=True: windows close at 200 and 400 as in a fresh run
+    assert again.switch_step == 400
+
+
+def test_default_stage_one_cap_is_a_share_of_the_budget() -> None:
+    # The cap used to be 20,000 steps whatever the budget: a default run of 20k steps or fewer never left stage 1.
+    model = tiny_eadrl(PartitionedEnv(), switch_window_steps=10_000, min_function_learning_steps=2_000)
+    model.learn(400)
+    assert (model.switch_step, model.switch_reason) == (100, "max_steps")  # a quarter of 400
+    longer = tiny_eadrl(PartitionedEnv(), switch_window_steps=10_000, function_learning_share=0.5)
+    longer.learn(300)
+    assert longer.switch_step == 150
+
+
+def test_declared_manoeuvres_are_the_classic_actions() -> None:
+    recorder = ActionRecorder(ManoeuvringEnv())
+    model = tiny_eadrl(recorder, max_function_learning_steps=10_000)
+    model.learn(150)
+    assert model.classifier is not None and model.classifier.declared_actions
+    executed = np.array([a for _, a in recorder.records])
+    assert np.isclose(executed, np.array([-1.5, 0.0, 0.6])).any(axis=1).all() and len(np.unique(executed)) > 1
+    grid = ActionRecorder(ManoeuvringEnv())
+    tiny_eadrl(grid, classic_actions="grid", max_function_learning_steps=10_000).learn(150)
+    assert np.isin(np.array([a for _, a in grid.records]), GRID).all()
+
+
+def test_gradual_handoff_hands_the_actions_over_to_td3() -> None:
+    recorder = ActionRecorder(PartitionedEnv())
+    model = tiny_eadrl(recorder, max_function_learning_steps=100, handoff_steps=400)
+    output = capture_logs(model)
+    model.learn(700, log_interval=1)
+    executed = np.array([a for _, a in recorder.records])
+    on_grid = np.isin(executed, GRID)
+    assert on_grid[:100].all()  # stage 1
+    early, late = on_grid[100:200].mean(), on_grid[400:500].mean()
+    assert early > 0.6 and late < 0.4 and on_grid[520:].mean() < 0.1  # probability 1 - t/400 after the switch
+    shares = [row["eadrl/classic_share"] for row in output.rows]
+    assert shares[0] == 0.5 and shares[-1] == pytest.approx(0.1) and any(0.1 < x < 0.5 for x in shares)

@@ -1,26 +1,27 @@
 """The classic-behaviour pool of EADRL as an SB3 replay buffer.
 
 The paper's pool "saves only the states and actions that can represent a series of observed states and actions"
-(Zhao et al. 2024, Methods). Here it is a table with one entry per (state sub-space, action sub-space) pair next
-to the ordinary ring buffer that the optimisation stage fills, so ``save_replay_buffer``/``load_replay_buffer``
-and ``CheckpointCallback(save_replay_buffer=True)`` carry both. Being an
-:class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`, it skips transitions flagged ``info["active"] is
-False`` (finished vessels of a multi-vessel VecEnv) in the table and in the ring.
+(Zhao et al. 2024, Methods). Here it is one ring of raw transitions -- every transition of both stages, nothing
+explored is thrown away -- in which each row also records the sub-spaces of its state, its action and its next
+state (the observed-behaviour classifier's ids). Our choices, the paper does not say:
 
-How an entry is updated when its pair is visited again (our choice; the paper does not say):
+* **A consistent transition model.** Each visit keeps its own reward, successor and done flag. (An earlier table
+  of one entry per sub-space pair paired the mean reward of all visits with the last visit's successor: two
+  terminal collisions and one ordinary step became one non-terminal self-loop.)
+* **De-duplication by sampling weights, not by discarding data.** The *classic* part of a batch draws a
+  (state sub-space, action sub-space) pair uniformly among the pairs present in the ring, then one of that pair's
+  rows uniformly: every representative behaviour counts once, whatever its visit count. It returns the row in its
+  **classic view**: the classic state of its state and of its next state, the classic action of its action, the
+  row's own reward and done.
+* The rest of the batch is drawn uniformly over raw rows, as SB3's ReplayBuffer does.
 
-* observation and action: the classic state and classic action of the pair, fixed (the classifier keeps its
-  representatives forever, so an entry never goes stale);
-* reward: the running mean over all visits -- the entry stands for every raw transition folded into it, and the
-  mean is the lowest-variance estimate of the pair's expected reward (the paper's aim is less uncertain
-  experiences);
-* next observation, done and timeout: those of the latest visit, kept together. The next classic state cannot
-  be averaged (a mean of classic states is not a classic state), and the latest visit is a sample of the pair's
-  successor under the current policy; done and timeout must belong to the same successor.
+``classic_fraction`` sets the share of the classic part (the algorithm sets it per stage). The classic view needs
+the classifier's classic states and actions: the algorithm hands them over with :meth:`set_classic_tables`
+before it samples. The sampling weights are cached and recomputed once ``max(256, 1 %)`` rows have been added
+since, so the newest rows enter the classic part with that delay (they are in the raw part at once).
 
-Sampling draws ``classic_fraction`` of each batch uniformly over table entries -- every representative
-experience counts once, whatever its visit count, which is the de-duplication the paper asks for -- and the
-rest from the ring. The algorithm sets the fraction (1 in the function learning stage).
+Being an :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`, it never samples transitions
+flagged ``info["active"] is False`` (finished vessels of a multi-vessel VecEnv).
 """
 
 from __future__ import annotations
@@ -35,23 +36,23 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
-from eadrl.algorithms.common.classifier import KeyedRows
+from eadrl.algorithms.common.classifier import UNKNOWN, KeyedRows
 
 
 class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):
-    """Classic-behaviour pool (a table keyed by sub-space pair) plus the ordinary ring of the optimisation stage.
+    """Raw transitions with their sub-space ids, sampled as a mix of raw rows and de-duplicated classic views.
 
-    :param buffer_size: capacity of the ordinary ring (transitions, all envs together)
+    :param buffer_size: capacity of the ring (transitions, all envs together)
     :param observation_space: flat Box observation space
     :param action_space: Box action space
     :param device: torch device of the sampled tensors
     :param n_envs: number of envs of the VecEnv
-    :param optimize_memory_usage: SB3's memory-saving layout of the ring
-    :param handle_timeout_termination: treat ``TimeLimit.truncated`` ends as non-terminal (ring and table)
-    :param classic_fraction: fraction of each batch drawn from the table, in [0, 1]
+    :param optimize_memory_usage: not supported (a row's classic view needs its own next observation)
+    :param handle_timeout_termination: treat ``TimeLimit.truncated`` ends as non-terminal
+    :param classic_fraction: fraction of each batch drawn as classic views, in [0, 1]
     """
 
-    classic: KeyedRows
+    pairs: KeyedRows
 
     def __init__(
         self,
@@ -66,16 +67,19 @@ class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):
     ) -> None:
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise ValueError(f"the classic pool needs a flat Box observation space, got {observation_space}")
+        if optimize_memory_usage:
+            raise ValueError("the classic pool does not support optimize_memory_usage=True")
         super().__init__(
             buffer_size,
             observation_space,
             action_space,
             device=device,
             n_envs=n_envs,
-            optimize_memory_usage=optimize_memory_usage,
             handle_timeout_termination=handle_timeout_termination,
         )
         self.classic_fraction = classic_fraction
+        self.classic_states_table = np.zeros((0, self.obs_shape[0]), dtype=np.float32)
+        self.classic_actions_table = np.zeros((0, self.action_dim), dtype=np.float32)
         self.reset()
 
     @property
@@ -89,123 +93,100 @@ class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):
         self._classic_fraction = float(value)
 
     def reset(self) -> None:
-        """Empty the ring and the classic table."""
+        """Empty the ring and the pair counts."""
         super().reset()
-        obs_shape, action_shape = (self.obs_shape[0],), (self.action_dim,)
-        self.classic = KeyedRows(
-            {
-                "state_id": ((), np.int64),
-                "action_id": ((), np.int64),
-                "next_state_id": ((), np.int64),
-                "observation": (obs_shape, self.observation_space.dtype),
-                "action": (action_shape, self._maybe_cast_dtype(self.action_space.dtype)),
-                "next_observation": (obs_shape, self.observation_space.dtype),
-                "reward_sum": ((), np.float64),
-                "reward": ((), np.float32),
-                "count": ((), np.int64),
-                "done": ((), np.float32),
-                "timeout": ((), np.float32),
-            },
-            capacity=1024,
-        )
-        #: raw transitions folded into the table
-        self.classic_raw_transitions = 0
+        shape = (self.buffer_size, self.n_envs)
+        self.state_ids = np.full(shape, UNKNOWN, dtype=np.int32)
+        self.action_ids = np.full(shape, UNKNOWN, dtype=np.int32)
+        self.next_state_ids = np.full(shape, UNKNOWN, dtype=np.int32)
+        #: pair of each row (index into ``pairs``), UNKNOWN for rows without ids
+        self.pair_of_row = np.full(shape, UNKNOWN, dtype=np.int64)
+        #: (state id, action id) -> row of the pair table; its ``count`` column is the pair's rows in the ring
+        self.pairs = KeyedRows({"count": ((), np.int64)}, capacity=1024)
+        self._cdf: NDArray[np.float64] | None = None
+        self._cdf_rows = np.zeros(0, dtype=np.int64)
+        self._adds_since_cdf = 0
+
+    def set_classic_tables(self, states: NDArray[np.floating], actions: NDArray[np.floating]) -> None:
+        """The classifier's classic states (n_states, D) and scaled classic actions (n_actions, A), row = id."""
+        self.classic_states_table = np.asarray(states, dtype=np.float32)
+        self.classic_actions_table = np.asarray(actions, dtype=np.float32)
 
     @property
     def n_classic_entries(self) -> int:
-        """Number of table entries (distinct sub-space pairs)."""
-        return len(self.classic)
+        """Distinct (state sub-space, action sub-space) pairs among the rows in the ring."""
+        return int(np.count_nonzero(self.pairs.column("count")))
 
     @property
     def compression_ratio(self) -> float:
-        """Raw transitions per table entry (0 while the table is empty)."""
-        return self.classic_raw_transitions / len(self.classic) if len(self.classic) else 0.0
+        """Rows with sub-space ids per distinct pair (0 while there is none)."""
+        entries = self.n_classic_entries
+        return float(self.pairs.column("count").sum()) / entries if entries else 0.0
 
-    def add_classic(
+    def add(
         self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Store one row without sub-space ids (it never enters the classic part)."""
+        unknown = np.full(self.n_envs, UNKNOWN, dtype=np.intp)
+        self.add_behaviours(obs, next_obs, action, reward, done, infos, unknown, unknown, unknown)
+
+    def add_behaviours(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
         state_ids: NDArray[np.integer],
         action_ids: NDArray[np.integer],
-        obs: NDArray[np.floating],
-        action: NDArray[np.floating],
-        reward: NDArray[np.floating],
         next_state_ids: NDArray[np.integer],
-        next_obs: NDArray[np.floating],
-        done: NDArray[np.floating],
-        infos: list[dict[str, Any]],
-    ) -> int:
-        """Fold one step of classic transitions (one per env) into the table.
+    ) -> None:
+        """Store one row (one transition per env) with the sub-space ids of its state, action and next state.
 
-        :param state_ids: state sub-space of each env (n_envs,)
+        :param state_ids: state sub-space of each env (n_envs,), UNKNOWN for none
         :param action_ids: action sub-space of each env (n_envs,)
-        :param obs: classic states (n_envs, D)
-        :param action: scaled classic actions (n_envs, A)
-        :param reward: rewards (n_envs,)
         :param next_state_ids: state sub-space of each next observation (n_envs,)
-        :param next_obs: next classic states (n_envs, D)
-        :param done: episode ends (n_envs,)
-        :param infos: one info per env (``"active"``, ``"TimeLimit.truncated"``)
-        :return: number of entries created
         """
-        if len(infos) != self.n_envs:
-            raise ValueError(f"expected {self.n_envs} infos (one per env), got {len(infos)}")
-        flags = [(info.get("active", True), info.get("TimeLimit.truncated", False)) for info in infos]
-        active, timeout = np.array(flags, dtype=bool).T
-        timeout &= self.handle_timeout_termination
-        if not active.all():
-            state_ids, action_ids, obs, action = state_ids[active], action_ids[active], obs[active], action[active]
-            reward, next_state_ids, next_obs, done, timeout = (
-                np.asarray(reward)[active],
-                next_state_ids[active],
-                next_obs[active],
-                np.asarray(done)[active],
-                timeout[active],
-            )
-            if state_ids.size == 0:
-                return 0
-        table = self.classic
-        rows, n_before = table.rows(list(zip(state_ids.tolist(), action_ids.tolist(), strict=True)))
-        column = table.arrays
-        if len(table) > n_before:
-            created = rows >= n_before
-            new = rows[created]
-            column["state_id"][new] = state_ids[created]
-            column["action_id"][new] = action_ids[created]
-            column["observation"][new] = obs[created]
-            column["action"][new] = action[created]
-        count, reward_sum = column["count"], column["reward_sum"]
-        if rows.size == 1:
-            count[rows] += 1
-            reward_sum[rows] += reward
-        else:
-            np.add.at(count, rows, 1)
-            np.add.at(reward_sum, rows, np.asarray(reward, dtype=np.float64))
-        column["reward"][rows] = reward_sum[rows] / count[rows]
-        column["next_state_id"][rows] = next_state_ids
-        column["next_observation"][rows] = next_obs
-        column["done"][rows] = done
-        column["timeout"][rows] = timeout
-        self.classic_raw_transitions += int(rows.size)
-        return len(table) - n_before
+        pos = self.pos
+        counts = self.pairs.arrays["count"]
+        old = self.pair_of_row[pos]
+        if (old != UNKNOWN).any():  # the ring overwrites these rows
+            np.subtract.at(counts, old[old != UNKNOWN], 1)
+        active = np.array([bool(info.get("active", True)) for info in infos], dtype=bool)
+        keyed = active & (np.asarray(state_ids) != UNKNOWN) & (np.asarray(action_ids) != UNKNOWN)
+        pair = np.full(self.n_envs, UNKNOWN, dtype=np.int64)
+        if keyed.any():
+            keys = list(zip(np.asarray(state_ids)[keyed].tolist(), np.asarray(action_ids)[keyed].tolist(), strict=True))
+            rows, _ = self.pairs.rows(keys)
+            pair[keyed] = rows
+            np.add.at(self.pairs.arrays["count"], rows, 1)
+        self.pair_of_row[pos] = pair
+        self.state_ids[pos] = state_ids
+        self.action_ids[pos] = action_ids
+        self.next_state_ids[pos] = next_state_ids
+        self._adds_since_cdf += 1
+        super().add(obs, next_obs, action, reward, done, infos)
 
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
-        """Draw ``classic_fraction`` of the batch from the table and the rest from the ring.
+        """Draw ``classic_fraction`` of the batch as de-duplicated classic views and the rest as raw rows.
 
-        When one of the two is empty, the other gives the whole batch.
+        Without any row with sub-space ids, the raw rows give the whole batch.
 
         :param batch_size: number of transitions
         :param env: VecNormalize to normalise observations/rewards, or None
-        :return: the transitions, table part first
-        :raise ValueError: both are empty
+        :return: the transitions, classic part first
+        :raise ValueError: the ring is empty
         """
-        n_table, n_ring = len(self.classic), self.size()
-        if n_table == 0 and n_ring == 0:
-            raise ValueError("cannot sample: the classic pool and the ordinary replay buffer are both empty")
-        if n_table == 0:
+        n_classic = round(self._classic_fraction * batch_size)
+        if n_classic and self._classic_rows_cdf() is None:
             n_classic = 0
-        elif n_ring == 0:
-            n_classic = batch_size
-        else:
-            n_classic = round(self._classic_fraction * batch_size)
         if n_classic == 0:
             return super().sample(batch_size, env)
         classic = self._classic_samples(n_classic, env)
@@ -214,16 +195,45 @@ class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):
         ordinary = super().sample(batch_size - n_classic, env)
         return ReplayBufferSamples(*(th.cat((a, b)) for a, b in zip(classic[:5], ordinary[:5], strict=True)))
 
+    def _classic_rows_cdf(self) -> NDArray[np.float64] | None:
+        """Cumulative sampling weights of the keyed rows (weight 1 / rows of the row's pair); None: no keyed row."""
+        stale = self._adds_since_cdf >= max(256, self.size() // 100)
+        if self._cdf is None or stale:
+            pair = self.pair_of_row[: self.size()].reshape(-1)
+            valid = self.valid_mask[: self.size()].reshape(-1)
+            rows = np.flatnonzero((pair != UNKNOWN) & valid)
+            if rows.size:
+                self._cdf = np.cumsum(1.0 / self.pairs.arrays["count"][pair[rows]])
+                self._cdf_rows = rows
+            else:
+                self._cdf, self._cdf_rows = None, np.zeros(0, dtype=np.int64)
+            self._adds_since_cdf = 0
+        return self._cdf
+
     def _classic_samples(self, batch_size: int, env: VecNormalize | None) -> ReplayBufferSamples:
-        """Uniform draw (with replacement) over table entries."""
-        rows = np.random.randint(0, len(self.classic), size=batch_size)
-        table = self.classic
-        dones = table.column("done")[rows] * (1.0 - table.column("timeout")[rows])
+        """Weighted draw (with replacement) of keyed rows, returned in their classic view."""
+        cdf = self._cdf
+        assert cdf is not None
+        picks = np.searchsorted(cdf, np.random.random(batch_size) * cdf[-1], side="right").clip(0, cdf.size - 1)
+        batch_inds, env_inds = np.divmod(self._cdf_rows[picks], self.n_envs)
+        states = self.classic_states_table
+        state_ids, next_ids = self.state_ids[batch_inds, env_inds], self.next_state_ids[batch_inds, env_inds]
+        if states.shape[0] <= max(int(state_ids.max()), int(next_ids.max())):
+            raise ValueError(
+                f"the classic pool holds state ids up to {max(int(state_ids.max()), int(next_ids.max()))} but was given "
+                f"{states.shape[0]} classic states: call set_classic_tables with the classifier's tables first"
+            )
+        dones = self.dones[batch_inds, env_inds] * (1.0 - self.timeouts[batch_inds, env_inds])
         data = (
-            cast(np.ndarray, self._normalize_obs(table.column("observation")[rows], env)),
-            table.column("action")[rows],
-            cast(np.ndarray, self._normalize_obs(table.column("next_observation")[rows], env)),
+            cast(np.ndarray, self._normalize_obs(states[state_ids], env)),
+            self.classic_actions_table[self.action_ids[batch_inds, env_inds]],
+            cast(np.ndarray, self._normalize_obs(states[next_ids], env)),
             dones.reshape(-1, 1),
-            self._normalize_reward(table.column("reward")[rows].reshape(-1, 1), env),
+            self._normalize_reward(self.rewards[batch_inds, env_inds].reshape(-1, 1), env),
         )
-        return ReplayBufferSamples(*(self.to_torch(array) for array in data))
+        return ReplayBufferSamples(*(self.to_torch(np.asarray(array, dtype=np.float32)) for array in data))
+
+    def pair_rows(self, state_id: int, action_id: int) -> int:
+        """Rows of pair (state_id, action_id) in the ring (0 for a pair never stored)."""
+        row = self.pairs.lookup([(state_id, action_id)])[0]
+        return 0 if row == UNKNOWN else int(self.pairs.column("count")[row])

@@ -9,13 +9,27 @@ TD3 base, not the authors' code (which is PolyForm Noncommercial and was not cop
 
 Our choices:
 
-* A state is critical when ``info[criticality_key] >= criticality_threshold`` in the info returned with it
-  (the maritime envs report ``info["trace"]["max_collision_risk"]``; CR <= 0.2 for every target is a "safe
-  situation" after Chun et al. 2021, hence the default threshold 0.2). A reset observation is critical only if
-  its reset info carries the key.
+* A state is critical when its observation says so. The criticality is the most critical raw value (in the
+  features' unit) of named observation features (``criticality_features``, looked up in the env's
+  ``observation_layout``): the greatest with ``critical_when="above"`` (critical at or above the threshold: a risk
+  index), the least with ``"below"`` (critical at or below it: a time to collision). Read from the observation,
+  not from the step info, it is known wherever the policy acts: in training, at reset observations, and in
+  :meth:`D2RLStyle.predict`, which the evaluation calls with observations only.
+* Sea (the defaults): ``target0_collision_risk``, the collision-risk index (Chun et al. 2021) of the riskiest
+  target (the target slots are sorted by it, so it equals ``info["trace"]["max_collision_risk"]`` to float32
+  precision), critical at or above 0.92. Road (``hyperparams/d2rl-style.yml``): the least TTC of the lead car and
+  of the crossing, oncoming and following conflicts, critical at or below 6.5 s.
+* The thresholds are calibrated, not taken from the literature: each marks about 10 % of the steps of the default
+  controller as critical on training seeds (``python benchmarks/calibrate_d2rl_threshold.py`` prints the table;
+  numbers in :class:`D2RLStyle`). D2RL's premise is that safety-critical states are rare and that learning only
+  from them densifies the signal: a small share keeps the default controller in charge of most steps, and 10 % is
+  a share the road's TTC criticality reaches (it saturates at 14 %: most road steps have no closing conflict).
+  The old threshold, CR 0.2 (Chun et al.'s "safe situation" bound), marked 87 % of LOS steps on the sea as
+  critical (95.7 % in issue 11's count): plain DRL.
 * At critical states the learner acts (TD3 with Gaussian noise; uniform random before ``learning_starts``); at
-  the others ``default_controller`` acts (default: the centre of the action box, for the maritime envs "follow
-  the LOS path at cruise speed").
+  the others ``default_controller`` acts (default: the centre of the action box: on the sea "follow the LOS path
+  at cruise speed", on the road in ``action_mode="lane"`` "keep the lane and the speed", i.e. the LOS and
+  keep-lane baselines). :meth:`D2RLStyle.predict` is this executed behaviour (without the exploration noise).
 * The MDP is edited by removing the non-critical states and reconnecting the critical ones: the transition
   stored for a critical state s_k links it to the next critical state s_k+m (or to the episode's end) with the
   discounted reward sum r_k + ... + gamma^(m-1) r_k+m-1 and bootstrap discount gamma^m, fed to TD3 through
@@ -26,6 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, TypeVar, cast
 
 import numpy as np
@@ -36,16 +51,89 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.algorithms.common.policies import TD3Policy
 from eadrl.algorithms.drl.drl import DRL
+from eadrl.envs.common.features import ObservationLayout
 
 SelfD2RLStyle = TypeVar("SelfD2RLStyle", bound="D2RLStyle")
 
 #: maps observations (n_envs, D), as the env emits them, to env actions (n_envs, A)
 DefaultController = Callable[[np.ndarray], np.ndarray]
+#: values of ``critical_when``
+CRITICAL_WHEN = ("above", "below")
+#: sea default: the collision-risk index of the riskiest target, critical at or above the calibrated threshold
+SEA_CRITICALITY_FEATURES = ("target0_collision_risk",)
+SEA_CRITICALITY_THRESHOLD = 0.92
+
+
+@dataclass(frozen=True)
+class ObservedCriticality:
+    """The criticality of normalised observations: the most critical raw value of some of their features.
+
+    :param columns: positions of the features in the observation vector
+    :param low: raw value of each feature at -1 (the layout's normalisation) [feature unit]
+    :param high: raw value of each feature at +1 [feature unit]
+    :param below: lower values are more critical (the least value counts), else higher ones (the greatest)
+    """
+
+    columns: tuple[int, ...]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    below: bool
+
+    @classmethod
+    def of(cls, layout: ObservationLayout, features: Sequence[str], critical_when: str) -> ObservedCriticality:
+        """The criticality of ``features`` of ``layout`` (``critical_when`` as :class:`D2RLStyle` takes it).
+
+        :raise ValueError: a feature the layout does not have
+        """
+        missing = [name for name in features if name not in layout.names]
+        if missing:
+            raise ValueError(
+                f"the env's observation has no feature {missing} for the criticality; its features: "
+                f"{', '.join(layout.names)}; set criticality_features to some of them"
+            )
+        columns = tuple(layout.index(name) for name in features)
+        return cls(
+            columns,
+            tuple(float(layout.low[i]) for i in columns),
+            tuple(float(layout.high[i]) for i in columns),
+            critical_when == "below",
+        )
+
+    def values(self, observations: NDArray[np.floating]) -> NDArray[np.float64]:
+        """Criticality of normalised observations (n, D) -> (n,) [feature unit]."""
+        low, high = np.asarray(self.low), np.asarray(self.high)
+        raw = (np.asarray(observations, dtype=np.float64)[:, list(self.columns)] + 1.0) * (high - low) / 2.0 + low
+        return raw.min(axis=1) if self.below else raw.max(axis=1)
+
+    def critical(self, observations: NDArray[np.floating], threshold: float) -> NDArray[np.bool_]:
+        """Whether each observation (n, D) is critical: criticality <= ``threshold`` if ``below``, else >=."""
+        values = self.values(observations)
+        return values <= threshold if self.below else values >= threshold
+
+
+def observation_layout(env: VecEnv) -> ObservationLayout:
+    """The observation layout of ``env``'s first sub-env (``observation_layout``, or its ``task.layout`` for the
+    parallel envs).
+
+    :raise ValueError: the env declares none
+    """
+    for attribute in ("observation_layout", "task"):
+        try:
+            value = env.get_attr(attribute, indices=[0])[0]
+        except AttributeError:
+            continue
+        layout = value if attribute == "observation_layout" else getattr(value, "layout", None)
+        if isinstance(layout, ObservationLayout):
+            return layout
+    raise ValueError(
+        "D2RLStyle reads the criticality from named observation features, but the env declares no "
+        "observation_layout (an ObservationLayout)"
+    )
 
 
 class ReconnectedReplayBuffer(ActiveTransitionReplayBuffer):
@@ -140,7 +228,9 @@ class _ReconnectingSink:
         model = self.model
         pending = model._pending
         active = np.array([bool(info.get("active", True)) for info in infos])
-        starts = model._critical & active
+        starts = model.is_critical(obs) & active
+        model.n_critical_steps += int(starts.sum())
+        model.n_steps_seen += int(active.sum())
         pending["obs"][starts] = obs[starts]
         pending["action"][starts] = action[starts]
         pending["reward"][starts] = 0.0
@@ -150,8 +240,7 @@ class _ReconnectingSink:
         pending["reward"][open_] += pending["discount"][open_] * reward[open_]
         pending["discount"][open_] *= model.gamma
         done = np.asarray(done, dtype=bool)
-        next_critical = model.is_critical(infos, active)
-        close = open_ & (done | next_critical)
+        close = open_ & (done | model.is_critical(next_obs))  # next_obs: the final observation where done
         if close.any():
             timeout = np.array([bool(info.get("TimeLimit.truncated", False)) for info in infos])
             model.reconnected_buffer.add_reconnected(
@@ -164,21 +253,35 @@ class _ReconnectingSink:
                 pending["discount"][close],
             )
             pending["open"] &= ~close
-        model._next_critical = next_critical
 
 
 class D2RLStyle(DRL):
     """D2RL-style dense learning on the DRL (TD3) base: learn only from critical states.
 
-    See the module docstring for the criticality, the default controller and the reconnection of critical states.
-    No gradient step is taken while the buffer holds no reconnected transition. ``predict`` is the learned policy;
-    :meth:`predict_hybrid` gives the executed behaviour (learner where critical, default controller elsewhere).
+    See the module docstring for the criticality, its calibration, the default controller and the reconnection of
+    critical states. No gradient step is taken while the buffer holds no reconnected transition. :meth:`predict` is
+    the behaviour executed in training: the learned policy at critical observations, the default controller at the
+    others.
+
+    Defaults (``hyperparams/d2rl-style.yml`` sets the road's), calibrated by
+    ``python benchmarks/calibrate_d2rl_threshold.py`` (about 70 s on one core) to mark about 10 % of the default
+    controller's steps as critical on training seeds:
+
+    * ``eadrl/SeaEncounter-v0``, LOS, seeds 0-49 (7927 steps): ``target0_collision_risk >= 0.92`` marks 9.6 %
+      (0.2: 87.3 %, 0.8: 23.8 %, 0.9: 11.7 %, 0.95: 6.7 %);
+    * ``eadrl/RoadAdverse-v0`` (``action_mode="lane"``, ``decision_interval_s=0.2``), keep-lane, seeds 0-19 (6758
+      steps): the least TTC of lead, crossing, oncoming and following conflicts ``<= 6.5 s`` marks 9.9 % (3 s:
+      4.5 %, 9.99 s: 14.0 %; SUMO's own driver: 8.8 % at 6.5 s).
 
     DRL parameters as :class:`~eadrl.algorithms.drl.drl.DRL` (``replay_buffer_class`` must be a
-    :class:`ReconnectedReplayBuffer` (sub)class; ``n_steps`` must be 1 -- the reconnection sets the horizon).
+    :class:`ReconnectedReplayBuffer` (sub)class; ``n_steps`` must be 1 -- the reconnection sets the horizon; the env
+    may not be a ``VecNormalize``: the criticality and the default controller read the env's own observations).
 
-    :param criticality_key: info key of the per-step criticality, or a path of keys into nested dicts
-    :param criticality_threshold: a state is critical when its criticality is at least this
+    :param criticality_features: name(s) of observation features (the env's ``observation_layout``) whose most
+        critical raw value is the criticality
+    :param critical_when: ``"above"``: the greatest value counts, critical at or above the threshold (a risk
+        index); ``"below"``: the least counts, critical at or below it (a time to collision)
+    :param criticality_threshold: the threshold, in the features' raw unit
     :param default_controller: observations (n_envs, D) -> env actions (n_envs, A) at non-critical states;
         None: the centre of the action box
     :param _init_setup_model: whether to build the networks at creation
@@ -204,8 +307,9 @@ class D2RLStyle(DRL):
         policy_delay: int = 2,
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
-        criticality_key: str | Sequence[str] = ("trace", "max_collision_risk"),
-        criticality_threshold: float = 0.2,
+        criticality_features: str | Sequence[str] = SEA_CRITICALITY_FEATURES,
+        critical_when: str = "above",
+        criticality_threshold: float = SEA_CRITICALITY_THRESHOLD,
         default_controller: DefaultController | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -223,9 +327,13 @@ class D2RLStyle(DRL):
             )
         if n_steps != 1:
             raise ValueError(f"D2RLStyle sets the horizon by reconnecting critical states: n_steps must be 1, got {n_steps}")
-        key_path = (criticality_key,) if isinstance(criticality_key, str) else tuple(criticality_key)
-        if not key_path or not all(isinstance(k, str) and k for k in key_path):
-            raise ValueError(f"criticality_key must be a non-empty str or a sequence of them, got {criticality_key!r}")
+        features = (criticality_features,) if isinstance(criticality_features, str) else tuple(criticality_features)
+        if not features or not all(isinstance(f, str) and f for f in features):
+            raise ValueError(
+                f"criticality_features must be a non-empty str or a sequence of them, got {criticality_features!r}"
+            )
+        if critical_when not in CRITICAL_WHEN:
+            raise ValueError(f"critical_when must be one of {CRITICAL_WHEN}, got {critical_when!r}")
         if not (isinstance(criticality_threshold, int | float) and math.isfinite(criticality_threshold)):
             raise ValueError(f"criticality_threshold must be a finite number, got {criticality_threshold!r}")
         if default_controller is not None and not callable(default_controller):
@@ -257,19 +365,27 @@ class D2RLStyle(DRL):
             device=device,
             _init_setup_model=False,
         )
-        self.criticality_key = key_path
+        if self._vec_normalize_env is not None:
+            raise ValueError("D2RLStyle reads the criticality from the env's own observations: VecNormalize is not supported")
+        self.criticality_features = features
+        self.critical_when = critical_when
         self.criticality_threshold = float(criticality_threshold)
         self.default_controller = default_controller
+        #: the criticality of the env's observations (set up from the env; saved with the model)
+        self.observed_criticality: ObservedCriticality | None = None
         #: steps at which the learner acted / all steps (for the log)
         self.n_critical_steps = 0
         self.n_steps_seen = 0
-        # Per-rollout state (not saved): criticality of the current observations and the open transitions.
-        self._critical = np.zeros(0, dtype=bool)
-        self._critical_of: np.ndarray | None = None
-        self._next_critical = np.zeros(0, dtype=bool)
+        # Per-rollout state (not saved): the transitions left open at critical states.
         self._pending: dict[str, np.ndarray] = {}
         if _init_setup_model:
             self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        if self.env is not None:  # loaded without an env, the saved criticality stays
+            layout = observation_layout(self.env)
+            self.observed_criticality = ObservedCriticality.of(layout, self.criticality_features, self.critical_when)
 
     @property
     def reconnected_buffer(self) -> ReconnectedReplayBuffer:
@@ -279,7 +395,7 @@ class D2RLStyle(DRL):
         return self.replay_buffer
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_critical", "_critical_of", "_next_critical", "_pending"]
+        return [*super()._excluded_save_params(), "_pending"]
 
     def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
         """Load a buffer saved by :meth:`save_replay_buffer`."""
@@ -304,41 +420,20 @@ class D2RLStyle(DRL):
             progress_bar=progress_bar,
         )
 
-    # ------------------------------------------------------------------ criticality and the default controller
+    # ------------------------------------------------------------------ criticality, default controller, behaviour
 
-    def criticality(self, info: dict[str, Any]) -> float | None:
-        """The criticality in one info dict, None if the key path is missing."""
-        value: Any = info
-        for key in self.criticality_key:
-            if not isinstance(value, dict) or key not in value:
-                return None
-            value = value[key]
-        return float(value)
+    def _observed(self) -> ObservedCriticality:
+        if self.observed_criticality is None:
+            raise ValueError("D2RLStyle has no criticality yet: it is set up from the env (create or load it with one)")
+        return self.observed_criticality
 
-    def is_critical(self, infos: Sequence[dict[str, Any]], active: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
-        """Critical flag per env from step infos.
+    def criticality(self, observations: NDArray[np.floating]) -> NDArray[np.float64]:
+        """Criticality of observations (n, D) as the env emits them -> (n,) [the features' raw unit]."""
+        return self._observed().values(observations)
 
-        :param infos: one info per env
-        :param active: envs whose info must carry the criticality (default all); others count as non-critical
-        :raise ValueError: an active env's info lacks the criticality key
-        """
-        flags = np.zeros(len(infos), dtype=bool)
-        for i, info in enumerate(infos):
-            if active is not None and not active[i]:
-                continue
-            value = self.criticality(info)
-            if value is None:
-                raise ValueError(
-                    f"step info of env {i} has no criticality at {list(self.criticality_key)} (keys: {sorted(info)}); "
-                    "set criticality_key to where the env reports it"
-                )
-            flags[i] = value >= self.criticality_threshold
-        return flags
-
-    def _reset_critical(self, info: dict[str, Any]) -> bool:
-        """Whether a reset observation is critical: only if its reset info carries a criticality above threshold."""
-        value = self.criticality(info)
-        return value is not None and value >= self.criticality_threshold
+    def is_critical(self, observations: NDArray[np.floating]) -> NDArray[np.bool_]:
+        """Critical flag per observation (n, D) as the env emits them."""
+        return self._observed().critical(observations, self.criticality_threshold)
 
     def default_actions(self, obs: np.ndarray) -> np.ndarray:
         """Env actions of the default controller for observations (n_envs, D), clipped to the action box."""
@@ -352,53 +447,64 @@ class D2RLStyle(DRL):
             raise ValueError(f"default_controller returned actions of shape {actions.shape}, expected {expected}")
         return np.clip(actions, low, high)
 
-    def predict_hybrid(self, observation: np.ndarray, critical: NDArray[np.bool_], deterministic: bool = True) -> np.ndarray:
-        """The behaviour D2RL-style executes: the learned policy where ``critical``, the default controller elsewhere.
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """The behaviour D2RL-style executes: the learned policy at critical observations, the default controller
+        at the others (TD3's actor is deterministic; exploration noise is added in training only).
 
-        :param observation: observations (n, D) as :meth:`predict` takes them (the default controller gets them too)
-        :param critical: critical flag per observation (n,), e.g. from :meth:`is_critical` on the step infos
-        :param deterministic: no exploration noise in the learned policy
-        :return: env actions (n, A)
+        :param observation: one observation (D,) or a batch (n, D), as the env emits them
+        :return: env actions (A,) or (n, A), and the (unused) state
         """
+        actions, state = super().predict(observation, state, episode_start, deterministic)
         obs = np.asarray(observation)
-        actions, _ = self.predict(obs, deterministic=deterministic)
-        default = self.default_actions(obs)
-        return np.where(np.asarray(critical, dtype=bool)[:, None], actions, default)
+        batch = obs.reshape(-1, obs.shape[-1])
+        calm = ~self.is_critical(batch)
+        if calm.any():
+            rows = np.array(actions).reshape(len(batch), -1)
+            rows[calm] = self.default_actions(batch)[calm]
+            actions = rows.reshape(np.shape(actions))
+        return actions, state
 
     # ------------------------------------------------------------------ rollout hooks
 
-    def _env_obs(self) -> np.ndarray:
-        obs = self._last_original_obs if self._vec_normalize_env is not None else self._last_obs
-        assert isinstance(obs, np.ndarray), "D2RLStyle needs flat Box observations"
-        return obs
-
-    def _start_rollout_state(self, n_envs: int) -> None:
-        """Criticality of fresh (reset) observations; drop transitions left open by an earlier rollout."""
-        assert self.env is not None and isinstance(self.observation_space, spaces.Box)
-        self._critical = np.array([self._reset_critical(info) for info in self.env.unwrapped.reset_infos], dtype=bool)
-        self._critical_of = self._last_obs  # type: ignore[assignment]
-        obs_dim, action_dim = self.observation_space.shape[0], get_action_dim(self.action_space)
-        self._pending = {
-            "obs": np.zeros((n_envs, obs_dim), dtype=self.observation_space.dtype),
-            "action": np.zeros((n_envs, action_dim), dtype=np.float32),
-            "reward": np.zeros(n_envs),
-            "discount": np.ones(n_envs),
-            "open": np.zeros(n_envs, dtype=bool),
-        }
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> Any:
+        """SB3's set-up; transitions left open by an earlier rollout are dropped when the env is reset."""
+        before = self._last_obs
+        result = super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
+        if self._last_obs is not before or not self._pending:
+            assert isinstance(self.observation_space, spaces.Box)
+            n_envs, obs_dim, action_dim = self.n_envs, self.observation_space.shape[0], get_action_dim(self.action_space)
+            self._pending = {
+                "obs": np.zeros((n_envs, obs_dim), dtype=self.observation_space.dtype),
+                "action": np.zeros((n_envs, action_dim), dtype=np.float32),
+                "reward": np.zeros(n_envs),
+                "discount": np.ones(n_envs),
+                "open": np.zeros(n_envs, dtype=bool),
+            }
+        return result
 
     def _sample_action(
         self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
-        if self._critical_of is not self._last_obs or self._critical.shape != (n_envs,):
-            self._start_rollout_state(n_envs)
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        calm = ~self._critical
+        obs = cast(np.ndarray, self._last_obs)
+        calm = ~self.is_critical(obs)
         if calm.any():
-            default = self.default_actions(self._env_obs())
+            default = self.default_actions(obs)
             action[calm] = default[calm]
             buffer_action[calm] = self.policy.scale_action(default)[calm]
-        self.n_critical_steps += int(self._critical.sum())
-        self.n_steps_seen += n_envs
         return action, buffer_action
 
     def _store_transition(
@@ -411,11 +517,6 @@ class D2RLStyle(DRL):
         infos: list[dict[str, Any]],
     ) -> None:
         super()._store_transition(cast(ReplayBuffer, _ReconnectingSink(self)), buffer_action, new_obs, reward, dones, infos)
-        critical = self._next_critical.copy()
-        assert self.env is not None
-        for i in np.flatnonzero(dones):  # reset observations
-            critical[i] = self._reset_critical(self.env.unwrapped.reset_infos[i])
-        self._critical, self._critical_of = critical, self._last_obs  # type: ignore[assignment]
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if self.reconnected_buffer.size() == 0:

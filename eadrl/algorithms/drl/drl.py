@@ -5,7 +5,8 @@ from __future__ import annotations
 import io
 import math
 import pathlib
-from typing import Any, ClassVar, TypeVar
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 import torch as th
@@ -22,6 +23,26 @@ from eadrl.algorithms.common.legacy import register_legacy_modules
 from eadrl.algorithms.common.policies import MlpPolicy, TD3Policy
 
 SelfDRL = TypeVar("SelfDRL", bound="DRL")
+
+
+class TransitionSink(ABC):
+    """Takes the replay buffer's place in TD3's ``_store_transition`` (:meth:`DRL._store_transition_in`).
+
+    SB3 hands it each step's transitions after its own terminal-observation and VecNormalize handling, with
+    ReplayBuffer.add's arguments; EADRL and D2RL-style store them their own way.
+    """
+
+    @abstractmethod
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Take one step's transitions (one per env)."""
 
 
 def check_finite(name: str, value: float, low: float, high: float = math.inf) -> None:
@@ -155,3 +176,15 @@ class DRL(TD3):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def _store_transition_in(
+        self,
+        sink: TransitionSink,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """TD3's ``_store_transition`` (terminal observations, VecNormalize, the last observations) into ``sink``."""
+        super()._store_transition(cast(ReplayBuffer, sink), buffer_action, new_obs, reward, dones, infos)

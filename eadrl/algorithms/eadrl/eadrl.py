@@ -1,54 +1,72 @@
-"""EADRL (elastic adaptive deep reinforcement learning) and its DRL baseline, built on SB3's TD3.
+"""EADRL (elastic adaptive deep reinforcement learning), built on SB3's TD3.
 
 Paper: Zhao, Ma, Zhu, Hu & Yan, "Stable training via elastic adaptive deep reinforcement learning for
 autonomous navigation of intelligent vehicles", Communications Engineering 3 (2024),
 doi 10.1038/s44172-024-00182-8. The original code (Zenodo 10.5281/zenodo.8285875) was not available; every
 detail the paper leaves open is marked "our choice" below.
 
-Both classes follow the way SB3's DDPG builds on TD3: the parent constructor runs with
-``_init_setup_model=False``, TD3's ``train()``, policies, target networks and save format are reused, and EADRL
-only overrides the rollout hooks (``_sample_action``, ``_store_transition``, ``_on_step``), wraps ``train`` and
+The class follows the way SB3's DDPG builds on TD3: the parent constructor runs with ``_init_setup_model=False``,
+TD3's ``train()``, policies, target networks and save format are reused, and EADRL only overrides the rollout
+hooks (``_sample_action``, ``_store_transition``, ``_on_step``, ``_setup_learn``), wraps ``train`` and
 ``dump_logs`` for bookkeeping and makes ``predict`` stage-aware. The private hooks' signatures are pinned by
 ``tests/algorithms/test_sb3_contract.py``.
 """
 
 from __future__ import annotations
 
+import base64
+import io
+import json
 import math
+import pathlib
+import warnings
+import zipfile
 from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
-from eadrl.algorithms.common.classifier import ObservedBehaviourClassifier, declared_partition
+from eadrl.algorithms.common.classifier import ObservedBehaviourClassifier, declared_manoeuvres, declared_partition
 from eadrl.algorithms.common.policies import TD3Policy
-from eadrl.algorithms.drl.drl import DRL, check_finite
+from eadrl.algorithms.drl.drl import DRL, TransitionSink, check_finite
 
 SelfEADRL = TypeVar("SelfEADRL", bound="EADRL")
 
-StatePartitionMode = Literal["auto", "declared", "learned"]
-_STATE_PARTITION_MODES = ("auto", "declared", "learned")
+StatePartitionMode = Literal["auto", "declared", "refined", "learned"]
+_STATE_PARTITION_MODES = ("auto", "declared", "refined", "learned")
+ClassicActionMode = Literal["auto", "declared", "grid"]
+_CLASSIC_ACTION_MODES = ("auto", "declared", "grid")
 
 #: the reason ``EADRL.switch_reason`` gives for each way the function learning stage can end
 SWITCH_REASONS = {
     "settled": "the pool stopped gaining entries and the critic loss settled",
-    "max_steps": "max_function_learning_steps reached",
+    "max_steps": "the function learning stage's cap reached",
     "no_function_learning": "max_function_learning_steps is 0",
 }
 
 
-class _ClassicTransitionSink:
-    """Stands in for the replay buffer in TD3's ``_store_transition`` during the function learning stage.
+def _has_legacy_classifier(path: str | pathlib.Path | io.BufferedIOBase) -> bool:
+    """Whether the model zip at ``path`` pickles its classifier from the old module ``eadrl.common.classifier``."""
+    if not isinstance(path, str | pathlib.Path) or not zipfile.is_zipfile(path):
+        return False
+    with zipfile.ZipFile(path) as archive:
+        if "data" not in archive.namelist():
+            return False
+        entry = json.loads(archive.read("data")).get("classifier")
+    if not isinstance(entry, dict) or ":serialized:" not in entry:
+        return False
+    return b"eadrl.common.classifier" in base64.b64decode(entry[":serialized:"])
 
-    SB3 hands it the transition after its own terminal-observation and VecNormalize handling; it classifies the
-    next observations and folds the classic transitions into the pool's table.
-    """
+
+class _BehaviourSink(TransitionSink):
+    """Stores each raw transition in the pool with the sub-space ids of its state, action and next state."""
 
     def __init__(self, model: EADRL) -> None:
         self.model = model
@@ -63,87 +81,88 @@ class _ClassicTransitionSink:
         infos: list[dict[str, Any]],
     ) -> None:
         model = self.model
-        classifier, pool = model.classifier, model.pool
-        assert classifier is not None and model._state_ids is not None and model._action_ids is not None
-        assert model._classic_states is not None
+        assert model.classifier is not None and model._state_ids is not None and model._action_ids is not None
         active = np.array([info.get("active", True) for info in infos], dtype=bool)
-        next_ids = classifier.observe_states(next_obs, update=active)
-        pool.add_classic(
-            state_ids=model._state_ids,
-            action_ids=model._action_ids,
-            obs=model._classic_states,
-            action=action,
-            reward=reward,
-            next_state_ids=next_ids,
-            next_obs=classifier.classic_states(next_ids, next_obs),
-            done=done,
-            infos=infos,
-        )
+        next_ids = model.classifier.observe_states(next_obs, update=active)
+        model.pool.add_behaviours(
+            obs, next_obs, action, reward, done, infos, model._state_ids, model._action_ids, next_ids
+        )  # fmt: skip
         model._next_state_ids = next_ids
 
 
 class EADRL(DRL):
     """Elastic adaptive DRL: a function learning stage on classic behaviours, then TD3 on raw observations.
 
-    **Function learning stage (stage 1).** The observed-behaviour classifier
-    (:class:`~eadrl.algorithms.common.classifier.ObservedBehaviourClassifier`) maps each observation to its state sub-space;
-    the actor acts on that sub-space's classic state; the action (plus ``function_learning_noise_std`` Gaussian
-    noise, our choice: the paper names no exploration here, and without it a deterministic actor would try one
-    action per classic state) is replaced by the classic action of its action sub-space, which the env executes.
-    (classic state, classic action, reward, next classic state, done) is folded into the classic-behaviour pool
-    (:class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`, one entry per sub-space pair) and TD3
-    trains on the pool only. Before ``learning_starts`` the actions are uniform random, snapped likewise. In this
-    stage ``predict`` returns the classic action of the observation's classic state (what the agent executes).
+    **Observed-behaviour classifier** (:class:`~eadrl.algorithms.common.classifier.ObservedBehaviourClassifier`).
+    It maps every observation to its state sub-space and classic state, and every action to its classic action:
+    the env's declared classic manoeuvres (``env.classic_manoeuvres``) or, for an env that declares none, a grid of
+    ``n_action_bins`` per dimension. It classifies every transition of both stages.
+
+    **Function learning stage (stage 1).** The actor acts on the observation's classic state; its action (plus
+    ``function_learning_noise_std`` Gaussian noise, our choice: the paper names no exploration here, and without it
+    a deterministic actor would try one action per classic state) is replaced by the nearest classic action, which
+    the env executes. Before ``learning_starts`` the actions are uniform random, snapped likewise. Every raw
+    transition is kept in the pool (:class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`)
+    with its sub-space ids; TD3 trains on batches of which ``function_learning_classic_fraction`` are classic views
+    (classic states and actions, one per (state, action) sub-space pair by sampling weights) and the rest raw rows,
+    so the networks know raw observations at the switch. ``predict`` returns the classic action of the
+    observation's classic state (what the agent executes).
 
     **Elastic switch** (our rule; the paper gives none). Stage 1 is cut into windows of ``switch_window_steps``
-    steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool grew by
-    at most ``pool_growth_tolerance`` (relative) during the window and the mean critic loss changed by at most
-    ``critic_loss_tolerance`` (relative) from the previous window; at ``max_function_learning_steps`` it switches
-    regardless. ``switch_step`` and ``switch_reason`` (a key of :data:`SWITCH_REASONS`) are saved with the model,
-    so a loaded model resumes in its stage; the stage never goes back.
+    steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool's number
+    of distinct pairs grew by at most ``pool_growth_tolerance`` (relative) during the window and the mean critic
+    loss changed by at most ``critic_loss_tolerance`` (relative) from the previous window; at the cap it switches
+    regardless. The cap is ``max_function_learning_steps``, or, when that is None, ``function_learning_share`` of
+    the ``total_timesteps`` of ``learn`` (the earliest switch is then at most the cap). ``switch_step`` and
+    ``switch_reason`` (a key of :data:`SWITCH_REASONS`) are saved with the model; the stage never goes back.
 
-    **Optimisation learning stage (stage 2).** Plain TD3 on the same networks: raw observations, Gaussian action
-    noise (``action_noise``, default N(0, ``exploration_noise_std``)), ordinary transitions in the pool's ring; the
-    classifier no longer acts. ``classic_mix_fraction`` of each batch is still drawn from the classic table.
+    **Hand-off.** With ``handoff_steps`` = 0 the switch is hard. Otherwise, over the ``handoff_steps`` steps after
+    the switch, each env step executes the classic behaviour with a probability falling linearly from 1 to 0 (TD3's
+    noisy action otherwise), and the classic share of the batches falls linearly from
+    ``function_learning_classic_fraction`` to ``classic_mix_fraction``.
 
-    **Defaults chosen by measurement** (our choices; rerun with ``python benchmarks/sweep_eadrl_defaults.py --out
-    runs/eadrl_defaults.jsonl``, about 50 CPU-minutes, which prints the table these numbers come from; Pendulum-v1,
-    20k steps, ``net_arch=[64, 64]``, 5k steps of stage 1, seeds 0-2, evaluation = 10 deterministic episodes at the
-    end, mean +- sd over seeds; DRL for reference: -146 +- 21, std of the training-episode returns over steps
-    10k-20k 119): ``state_radius`` 0.1 (-149 +- 23, std 170; 0.2 gave only ~60 classic states and -217 +- 49);
-    ``function_learning_noise_std`` 0.1 (0: -161 +- 30; 0.3: -315 +- 237); ``classic_mix_fraction`` 0.1 (std 120,
-    the lowest, at -164 +- 34; 0: std 170 at -149 +- 23; 0.25: std 256 at -184 +- 48) -- the paper's aim is stage-2
-    stability, and the difference in final return is within the seed spread. Three seeds separate 0.25 and 0.3 from
-    the rest, not 0 from 0.1. With the switch rule at its defaults (windows of 1000 steps, growth <= 2 %, loss
-    change <= 10 %, min 2000) stage 1 ended at 8k, 9k and 11k steps ("settled"; the pool had stopped growing and the
-    rising critic loss slowed down) and the runs ended at -209, -563, -396: on Pendulum stage 1 does not pay for its
-    steps at a 20k budget, so give ``max_function_learning_steps`` a small share of short budgets (5k was the best
-    we measured at 20k).
+    **Optimisation learning stage (stage 2).** Plain TD3 on the same networks and the same pool: raw observations,
+    Gaussian action noise (``action_noise``, default N(0, ``exploration_noise_std``)); ``classic_mix_fraction`` of
+    each batch are still classic views.
+
+    **Observation normalisation.** The classifier works on the observations the env emits; under ``VecNormalize``
+    stage 1 un-normalises the policy's inputs with the env's statistics, and a saved model keeps a copy of them so
+    that a stage-1 model loaded without its VecNormalize acts the same on the same normalised inputs.
 
     Logged (besides TD3's ``train/*``): ``eadrl/stage``, ``eadrl/n_classic_states``, ``eadrl/n_classic_actions``,
-    ``eadrl/pool_size``, ``eadrl/pool_growth`` (entries added since the previous dump),
-    ``eadrl/compression_ratio`` (raw transitions per entry), ``eadrl/window_pool_growth`` and
+    ``eadrl/pool_size`` (distinct pairs in the pool), ``eadrl/pool_growth`` (since the previous dump),
+    ``eadrl/compression_ratio`` (rows per pair), ``eadrl/window_pool_growth`` and
     ``eadrl/window_critic_loss_change`` (the switch criteria), ``eadrl/switch_step``, ``eadrl/switch_reason``,
-    and losses per stage as ``function_learning/{critic,actor}_loss`` and ``optimisation_learning/...``.
+    ``eadrl/classic_share`` and losses per stage as ``function_learning/{critic,actor}_loss`` and
+    ``optimisation_learning/...``.
 
-    Continue training with ``learn(..., reset_num_timesteps=False)`` (with ``True`` the step count restarts, the
-    stage does not). The pool is not part of the zip: use ``save_replay_buffer``/``load_replay_buffer``.
+    Continue training with ``learn(..., reset_num_timesteps=False)`` (with ``True`` the step count and the switch
+    windows restart, the stage does not). The pool is not part of the zip: use
+    ``save_replay_buffer``/``load_replay_buffer``.
 
-    DRL parameters as :class:`DRL` (``replay_buffer_class`` must be a
+    DRL parameters as :class:`~eadrl.algorithms.drl.drl.DRL` (``replay_buffer_class`` must be a
     :class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`; ``n_steps`` must be 1).
 
-    :param state_partition: ``"auto"`` (the env's declared behaviour partition if it has one, else learned),
-        ``"declared"`` (require one) or ``"learned"`` (ignore any)
-    :param n_action_bins: classic actions per action dimension (grid points including the bounds)
-    :param state_radius: learned sub-spaces: RMS distance per standardised feature that joins a classic state
-    :param max_classic_states: learned sub-spaces: most classic states
+    :param state_partition: ``"declared"`` (one classic state per cell of the env's behaviour partition),
+        ``"refined"`` (the cells refined by leaders over the whole observation), ``"learned"`` (leaders only, any
+        declared partition ignored) or ``"auto"`` (refined if the env declares a partition, else learned)
+    :param classic_actions: ``"declared"`` (the env's classic manoeuvres, required), ``"grid"`` or ``"auto"``
+        (declared if the env has them, else the grid)
+    :param n_action_bins: grid classic actions per action dimension (points including the bounds)
+    :param state_radius: leaders: RMS distance per standardised feature that joins a classic state
+    :param max_classic_states: most classic states
     :param function_learning_noise_std: std of the Gaussian noise added to the scaled action before snapping
     :param min_function_learning_steps: earliest switch [env steps]
-    :param max_function_learning_steps: latest switch [env steps] (0: no function learning stage)
+    :param max_function_learning_steps: latest switch [env steps] (0: no function learning stage; None:
+        ``function_learning_share`` of each ``learn`` call's total steps)
+    :param function_learning_share: the cap as a share of ``total_timesteps`` when ``max_function_learning_steps``
+        is None
     :param switch_window_steps: length of a switch window [env steps]
     :param pool_growth_tolerance: largest relative pool growth per window that counts as "no new sub-spaces"
     :param critic_loss_tolerance: largest relative change of the window-mean critic loss that counts as settled
-    :param classic_mix_fraction: fraction of each stage-2 batch drawn from the classic table
+    :param function_learning_classic_fraction: share of classic views in the stage-1 batches
+    :param classic_mix_fraction: share of classic views in the stage-2 batches
+    :param handoff_steps: length of the gradual hand-off after the switch [env steps] (0: a hard switch)
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -171,16 +190,20 @@ class EADRL(DRL):
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
         state_partition: StatePartitionMode = "auto",
+        classic_actions: ClassicActionMode = "auto",
         n_action_bins: int | tuple[int, ...] = 5,
         state_radius: float = 0.1,
         max_classic_states: int = 512,
         function_learning_noise_std: float = 0.1,
         min_function_learning_steps: int = 2_000,
-        max_function_learning_steps: int = 20_000,
+        max_function_learning_steps: int | None = None,
+        function_learning_share: float = 0.25,
         switch_window_steps: int = 1_000,
         pool_growth_tolerance: float = 0.02,
         critic_loss_tolerance: float = 0.1,
+        function_learning_classic_fraction: float = 0.5,
         classic_mix_fraction: float = 0.1,
+        handoff_steps: int = 0,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -196,29 +219,35 @@ class EADRL(DRL):
                 f"EADRL needs a ClassicBehaviourReplayBuffer (sub)class, got replay_buffer_class={replay_buffer_class}"
             )
         if n_steps != 1:
-            raise ValueError(f"EADRL stores one-step classic transitions: n_steps must be 1, got {n_steps}")
+            raise ValueError(f"EADRL stores one-step transitions with their sub-spaces: n_steps must be 1, got {n_steps}")
         if state_partition not in _STATE_PARTITION_MODES:
             raise ValueError(f"state_partition must be one of {_STATE_PARTITION_MODES}, got {state_partition!r}")
+        if classic_actions not in _CLASSIC_ACTION_MODES:
+            raise ValueError(f"classic_actions must be one of {_CLASSIC_ACTION_MODES}, got {classic_actions!r}")
         for name, value in [
             ("min_function_learning_steps", min_function_learning_steps),
             ("max_function_learning_steps", max_function_learning_steps),
             ("switch_window_steps", switch_window_steps),
+            ("handoff_steps", handoff_steps),
+            ("max_classic_states", max_classic_states),
         ]:
-            smallest = 1 if name == "switch_window_steps" else 0
-            if not isinstance(value, int | np.integer) or value < smallest:
+            if value is None and name == "max_function_learning_steps":
+                continue
+            smallest = 1 if name in ("switch_window_steps", "max_classic_states") else 0
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < smallest:
                 raise ValueError(f"{name} must be an int of at least {smallest}, got {value!r}")
-        if min_function_learning_steps > max_function_learning_steps:
+        if max_function_learning_steps is not None and min_function_learning_steps > max_function_learning_steps:
             raise ValueError(
                 f"min_function_learning_steps ({min_function_learning_steps}) must not exceed "
                 f"max_function_learning_steps ({max_function_learning_steps})"
             )
-        if not (isinstance(state_radius, int | float) and math.isfinite(state_radius) and state_radius > 0):
-            raise ValueError(f"state_radius must be a positive finite number, got {state_radius!r}")
-        if not isinstance(max_classic_states, int | np.integer) or max_classic_states < 1:
-            raise ValueError(f"max_classic_states must be an int of at least 1, got {max_classic_states!r}")
+        if not (isinstance(state_radius, int | float) and state_radius > 0 and not math.isnan(state_radius)):
+            raise ValueError(f"state_radius must be a positive number, got {state_radius!r}")
         check_finite("function_learning_noise_std", function_learning_noise_std, 0.0)
+        check_finite("function_learning_share", function_learning_share, 0.0, 1.0)
         check_finite("pool_growth_tolerance", pool_growth_tolerance, 0.0)
         check_finite("critic_loss_tolerance", critic_loss_tolerance, 0.0)
+        check_finite("function_learning_classic_fraction", function_learning_classic_fraction, 0.0, 1.0)
         check_finite("classic_mix_fraction", classic_mix_fraction, 0.0, 1.0)
         super().__init__(
             policy=policy,
@@ -249,29 +278,35 @@ class EADRL(DRL):
             _init_setup_model=False,
         )
         self.state_partition: StatePartitionMode = state_partition
+        self.classic_actions_mode: ClassicActionMode = classic_actions
         self.n_action_bins = n_action_bins
         self.state_radius = float(state_radius)
         self.max_classic_states = int(max_classic_states)
         self.function_learning_noise_std = float(function_learning_noise_std)
         self.min_function_learning_steps = int(min_function_learning_steps)
-        self.max_function_learning_steps = int(max_function_learning_steps)
+        self.max_function_learning_steps = None if max_function_learning_steps is None else int(max_function_learning_steps)
+        self.function_learning_share = float(function_learning_share)
         self.switch_window_steps = int(switch_window_steps)
         self.pool_growth_tolerance = float(pool_growth_tolerance)
         self.critic_loss_tolerance = float(critic_loss_tolerance)
+        self.function_learning_classic_fraction = float(function_learning_classic_fraction)
         self.classic_mix_fraction = float(classic_mix_fraction)
+        self.handoff_steps = int(handoff_steps)
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
         #: key of SWITCH_REASONS (None before the switch)
         self.switch_reason: str | None = None
+        #: VecNormalize observation statistics (mean, var, clip, epsilon) at the last save, for a bare stage-1 model
+        self.observation_normalisation: tuple[np.ndarray, np.ndarray, float, float] | None = None
         self.window_pool_growth = math.inf
         self.window_critic_loss_change = math.inf
+        self._function_learning_cap = self.max_function_learning_steps or 0
         self._reset_switch_window()
         self._pool_size_at_dump = 0
         # Per-step caches (not saved): sub-spaces of the current observations and of the executed actions.
         self._state_ids: np.ndarray | None = None
         self._state_ids_of: np.ndarray | None = None
-        self._classic_states: np.ndarray | None = None
         self._action_ids: np.ndarray | None = None
         self._next_state_ids: np.ndarray | None = None
         if _init_setup_model:
@@ -288,21 +323,30 @@ class EADRL(DRL):
 
     def _build_classifier(self) -> ObservedBehaviourClassifier:
         partition = None if self.state_partition == "learned" else declared_partition(self.env)
-        if self.state_partition == "declared" and partition is None:
-            raise ValueError("state_partition='declared' but the env declares no behaviour_partition")
-        assert isinstance(self.observation_space, spaces.Box)
+        if self.state_partition in ("declared", "refined") and partition is None:
+            raise ValueError(f"state_partition={self.state_partition!r} but the env declares no behaviour_partition")
+        radius = math.inf if self.state_partition == "declared" else self.state_radius
+        manoeuvres = None if self.classic_actions_mode == "grid" else declared_manoeuvres(self.env)
+        if self.classic_actions_mode == "declared" and manoeuvres is None:
+            raise ValueError("classic_actions='declared' but the env declares no classic_manoeuvres")
+        assert isinstance(self.observation_space, spaces.Box) and isinstance(self.action_space, spaces.Box)
+        declared_actions = None
+        if manoeuvres is not None:
+            manoeuvres.check(self.action_space)
+            declared_actions = (self.policy.scale_action(np.asarray(manoeuvres.actions)), manoeuvres.names)
         return ObservedBehaviourClassifier(
             self.observation_space,
             get_action_dim(self.action_space),
             partition=partition,
-            n_action_bins=self.n_action_bins,
-            state_radius=self.state_radius,
+            state_radius=radius,
             max_classic_states=self.max_classic_states,
+            manoeuvres=declared_actions,
+            n_action_bins=self.n_action_bins,
         )
 
     @property
     def stage(self) -> int:
-        """1 (function learning) or 2 (optimisation learning)."""
+        """1 (function learning) or 2 (optimisation learning, the hand-off included)."""
         return 1 if self.switch_step is None else 2
 
     @property
@@ -314,19 +358,67 @@ class EADRL(DRL):
         return self.replay_buffer
 
     def _excluded_save_params(self) -> list[str]:
-        return [
-            *super()._excluded_save_params(),
-            "_state_ids",
-            "_state_ids_of",
-            "_classic_states",
-            "_action_ids",
-            "_next_state_ids",
-        ]
+        return [*super()._excluded_save_params(), "_state_ids", "_state_ids_of", "_action_ids", "_next_state_ids"]
+
+    def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
+        """SB3's ``save``, keeping a copy of the VecNormalize observation statistics (see the class docstring)."""
+        vec_normalize = self._vec_normalize_env
+        if vec_normalize is not None and vec_normalize.norm_obs:
+            rms = vec_normalize.obs_rms
+            assert not isinstance(rms, dict), "EADRL needs flat Box observations"
+            self.observation_normalisation = (
+                rms.mean.copy(), rms.var.copy(), float(vec_normalize.clip_obs), float(vec_normalize.epsilon)
+            )  # fmt: skip
+        super().save(path, exclude, include)
+
+    @classmethod
+    def load(
+        cls: type[SelfEADRL],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfEADRL:
+        """DRL's ``load``. The classifier of a model saved before the classic pool kept raw transitions (module
+        ``eadrl.common.classifier``) has another layout: it is rebuilt empty, which changes nothing in stage 2 and
+        is warned about in stage 1."""
+        custom = dict(custom_objects or {})
+        legacy = "classifier" not in custom and _has_legacy_classifier(path)
+        if legacy:
+            custom["classifier"] = None
+        model = super().load(path, env, device, custom, print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+        if legacy and model.stage == 1:
+            warnings.warn(
+                f"{path}: a stage-1 EADRL model saved before the classifier's current layout; its classifier was "
+                "rebuilt empty, so its classic states are lost and its actions differ from the saved model's",
+                stacklevel=2,
+            )
+        return model
 
     def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
-        """Load the pool saved by :meth:`save_replay_buffer` (table and ring)."""
+        """Load the pool saved by :meth:`save_replay_buffer`."""
         super().load_replay_buffer(path, truncate_last_traj)
         _ = self.pool  # raises if it is not a classic pool
+
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> tuple[int, BaseCallback]:
+        total, callback_ = super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
+        if reset_num_timesteps:
+            self._reset_switch_window()  # after SB3 restarted the step count
+        if self.max_function_learning_steps is None:
+            self._function_learning_cap = round(self.function_learning_share * total)
+        else:
+            self._function_learning_cap = self.max_function_learning_steps
+        return total, callback_
 
     def learn(
         self: SelfEADRL,
@@ -337,8 +429,6 @@ class EADRL(DRL):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfEADRL:
-        if reset_num_timesteps:
-            self._reset_switch_window()  # window bookkeeping follows the step count
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
@@ -356,33 +446,60 @@ class EADRL(DRL):
         assert isinstance(obs, np.ndarray), "EADRL needs flat Box observations"
         return obs
 
-    def _policy_obs(self, classic_states: np.ndarray) -> np.ndarray:
-        """Classic states as the policy sees observations (normalised under VecNormalize)."""
+    def _normalise(self, obs: np.ndarray, inverse: bool = False) -> np.ndarray:
+        """Env observations as the policy sees them (or back): VecNormalize's, or the copy saved with the model."""
         if self._vec_normalize_env is not None:
-            return cast(np.ndarray, self._vec_normalize_env.normalize_obs(classic_states))
-        return classic_states
+            vec = self._vec_normalize_env
+            return cast(np.ndarray, vec.unnormalize_obs(obs) if inverse else vec.normalize_obs(obs))
+        if self.observation_normalisation is None:
+            return obs
+        mean, var, clip, epsilon = self.observation_normalisation
+        if inverse:
+            return (obs * np.sqrt(var + epsilon) + mean).astype(np.float32)
+        return np.clip((obs - mean) / np.sqrt(var + epsilon), -clip, clip).astype(np.float32)
+
+    def _handoff_progress(self) -> float:
+        """0 at the switch, 1 once the hand-off is over (1 at once for a hard switch; 0 before the switch)."""
+        if self.switch_step is None:
+            return 0.0
+        if self.handoff_steps == 0:
+            return 1.0
+        return min(1.0, (self.num_timesteps - self.switch_step) / self.handoff_steps)
+
+    def _classic_behaviour(self, learning_starts: int, n_envs: int) -> np.ndarray:
+        """Scaled classic actions of the current observations' classic states (stage 1's behaviour)."""
+        assert self.classifier is not None and self._state_ids is not None
+        obs = self._classifier_obs()
+        if self.num_timesteps < learning_starts:
+            scaled = self.policy.scale_action(np.array([self.action_space.sample() for _ in range(n_envs)]))
+        else:
+            classic_states = self.classifier.classic_states(self._state_ids, obs)
+            actions, _ = self.policy.predict(self._normalise(classic_states), deterministic=True)
+            scaled = self.policy.scale_action(actions)
+            if self.function_learning_noise_std > 0:
+                scaled = np.clip(scaled + np.random.normal(0.0, self.function_learning_noise_std, scaled.shape), -1.0, 1.0)
+        return self.classifier.classic_actions(self.classifier.classify_actions(scaled))
 
     def _sample_action(
         self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
-        if self.stage == 2:
-            return super()._sample_action(learning_starts, action_noise, n_envs)
         assert self.classifier is not None
-        obs = self._classifier_obs()
         if self._state_ids is None or self._state_ids_of is not self._last_obs:  # first step of a rollout after reset
-            self._state_ids = self.classifier.observe_states(obs)
+            self._state_ids = self.classifier.observe_states(self._classifier_obs())
             self._state_ids_of = self._last_obs  # type: ignore[assignment]
-        self._classic_states = classic_states = self.classifier.classic_states(self._state_ids, obs)
-        if self.num_timesteps < learning_starts:
-            scaled = self.policy.scale_action(np.array([self.action_space.sample() for _ in range(n_envs)]))
+        progress = self._handoff_progress()
+        if progress >= 1.0:
+            action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
         else:
-            actions, _ = self.policy.predict(self._policy_obs(classic_states), deterministic=True)
-            scaled = self.policy.scale_action(actions)
-            if self.function_learning_noise_std > 0:
-                scaled = np.clip(scaled + np.random.normal(0.0, self.function_learning_noise_std, scaled.shape), -1.0, 1.0)
-        self._action_ids = self.classifier.observe_actions(scaled)
-        buffer_action = self.classifier.classic_actions(self._action_ids)
-        return self.policy.unscale_action(buffer_action), buffer_action
+            buffer_action = self._classic_behaviour(learning_starts, n_envs)
+            if progress > 0.0:  # the hand-off: TD3's action with probability ``progress``
+                td3 = np.random.random(n_envs) < progress
+                if td3.any():
+                    _, td3_action = super()._sample_action(learning_starts, action_noise, n_envs)
+                    buffer_action[td3] = td3_action[td3]
+            action = self.policy.unscale_action(buffer_action)
+        self._action_ids = self.classifier.observe_actions(buffer_action)
+        return action, buffer_action
 
     def _store_transition(
         self,
@@ -393,12 +510,8 @@ class EADRL(DRL):
         dones: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        if self.stage == 2:
-            super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
-            return
         assert self.classifier is not None
-        sink = cast(ReplayBuffer, _ClassicTransitionSink(self))
-        super()._store_transition(sink, buffer_action, new_obs, reward, dones, infos)
+        self._store_transition_in(_BehaviourSink(self), buffer_action, new_obs, reward, dones, infos)
         # The next observations become the current ones; envs that ended were reset and start in a new state.
         assert self._next_state_ids is not None
         ids = self._next_state_ids.copy()
@@ -423,21 +536,27 @@ class EADRL(DRL):
             raise ValueError("EADRL predicts from flat Box observations, got a dict")
         obs = np.asarray(observation)
         batch = obs.reshape(-1, obs.shape[-1])
-        raw = (
-            cast(np.ndarray, self._vec_normalize_env.unnormalize_obs(batch)) if self._vec_normalize_env is not None else batch
-        )
+        raw = self._normalise(batch, inverse=True)
         classic_states = self.classifier.classic_states(self.classifier.classify_states(raw), raw)
-        actions, _ = self.policy.predict(self._policy_obs(classic_states), deterministic=deterministic)
+        actions, _ = self.policy.predict(self._normalise(classic_states), deterministic=deterministic)
         snapped = self.classifier.classic_actions(self.classifier.classify_actions(self.policy.scale_action(actions)))
         unscaled = self.policy.unscale_action(snapped)
         return (unscaled if obs.ndim > 1 else unscaled[0]), state
 
     # ------------------------------------------------------------------ training, switch and logging
 
+    @property
+    def classic_share(self) -> float:
+        """Share of classic views in the batches now (see the class docstring)."""
+        stage_one, stage_two = self.function_learning_classic_fraction, self.classic_mix_fraction
+        return stage_one + (stage_two - stage_one) * self._handoff_progress()
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        assert self.classifier is not None
         pool = self.pool
         stage = self.stage
-        pool.classic_fraction = 1.0 if stage == 1 else self.classic_mix_fraction
+        pool.classic_fraction = self.classic_share
+        pool.set_classic_tables(self.classifier.states.states, self.classifier.actions.points)
         updates_before = self._n_updates
         super().train(gradient_steps, batch_size)
         prefix = "function_learning" if stage == 1 else "optimisation_learning"
@@ -464,7 +583,7 @@ class EADRL(DRL):
             if self._close_switch_window():
                 self._switch("settled")
                 return
-        if self.num_timesteps >= self.max_function_learning_steps:
+        if self.num_timesteps >= self._function_learning_cap:
             self._switch("max_steps")
 
     def _close_switch_window(self) -> bool:
@@ -482,7 +601,7 @@ class EADRL(DRL):
         self._window_loss_sum, self._window_loss_count = 0.0, 0
         self._previous_window_loss = loss
         return (
-            self.num_timesteps >= self.min_function_learning_steps
+            self.num_timesteps >= min(self.min_function_learning_steps, self._function_learning_cap)
             and self.window_pool_growth <= self.pool_growth_tolerance
             and self.window_critic_loss_change <= self.critic_loss_tolerance
         )
@@ -491,9 +610,6 @@ class EADRL(DRL):
         """Enter the optimisation learning stage."""
         self.switch_step = self.num_timesteps
         self.switch_reason = reason
-        self._state_ids = self._state_ids_of = self._classic_states = self._action_ids = self._next_state_ids = None
-        if self.replay_buffer is not None:
-            self.pool.classic_fraction = self.classic_mix_fraction
         if getattr(self, "_logger", None) is not None:  # not yet configured when switching in _setup_model
             self.logger.record("eadrl/switch_step", self.switch_step)
             self.logger.record("eadrl/switch_reason", reason)
@@ -511,6 +627,7 @@ class EADRL(DRL):
         self.logger.record("eadrl/pool_size", size)
         self.logger.record("eadrl/pool_growth", size - self._pool_size_at_dump)
         self.logger.record("eadrl/compression_ratio", pool.compression_ratio)
+        self.logger.record("eadrl/classic_share", self.classic_share)
         if self.stage == 1:
             self.logger.record("eadrl/window_pool_growth", self.window_pool_growth)
             self.logger.record("eadrl/window_critic_loss_change", self.window_critic_loss_change)
