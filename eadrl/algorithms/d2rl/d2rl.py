@@ -55,7 +55,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.algorithms.common.policies import TD3Policy
-from eadrl.algorithms.drl.drl import DRL
+from eadrl.algorithms.drl.drl import DRL, TransitionSink
 from eadrl.envs.common.features import ObservationLayout
 
 SelfD2RLStyle = TypeVar("SelfD2RLStyle", bound="D2RLStyle")
@@ -210,7 +210,7 @@ class ReconnectedReplayBuffer(ActiveTransitionReplayBuffer):
         return samples._replace(discounts=self.to_torch(self.discounts[batch_inds, columns].reshape(-1, 1)))
 
 
-class _ReconnectingSink:
+class _ReconnectingSink(TransitionSink):
     """Stands in for the replay buffer in TD3's ``_store_transition``: accumulates steps between critical states."""
 
     def __init__(self, model: D2RLStyle) -> None:
@@ -516,7 +516,7 @@ class D2RLStyle(DRL):
         dones: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        super()._store_transition(cast(ReplayBuffer, _ReconnectingSink(self)), buffer_action, new_obs, reward, dones, infos)
+        self._store_transition_in(_ReconnectingSink(self), buffer_action, new_obs, reward, dones, infos)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if self.reconnected_buffer.size() == 0:
