@@ -321,6 +321,7 @@ def _compare(args: argparse.Namespace) -> int:
         baseline_score,
         compare_jobs,
         env_folder_name,
+        load_env_config,
         parse_overrides,
         parse_seeds,
         run_jobs,
@@ -331,14 +332,17 @@ def _compare(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     out = Path(args.out)
     overrides = parse_overrides(args.hyperparams)
-    jobs = compare_jobs(args.algorithms, args.env, seeds, args.steps, out, args.vessels, args.threads, overrides)
+    env_config = load_env_config(args.config, args.env) if args.config else {}
+    jobs = compare_jobs(
+        args.algorithms, args.env, seeds, args.steps, out, args.vessels, args.threads, overrides, args.label, env_config
+    )
     done = sum(job.done_file.is_file() for job in jobs)
     print(f"{len(jobs)} jobs ({', '.join(args.algorithms)} x seeds {seeds[0]}-{seeds[-1]}), {done} finished before")
     from tqdm.auto import tqdm
 
     with tqdm(total=len(jobs), initial=done, desc="training jobs", disable=args.quiet) as bar:
         run_jobs(jobs, args.backend, args.workers, args.ray_address, on_done=lambda _: bar.update(1))
-    baseline = baseline_score(args.env, args.vessels, int(jobs[0].hyperparams.get("eval_episodes", 10)))
+    baseline = baseline_score(args.env, args.vessels, int(jobs[0].hyperparams.get("eval_episodes", 10)), env_config)
     summary = summarise_comparison(out / env_folder_name(args.env), baseline)
     if baseline is not None:
         print(f"best classical baseline on the evaluation episodes: {baseline[0]} ({baseline[1]:.2f})")
@@ -479,6 +483,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="settings over hyperparams/, for every algorithm alike",
     )
+    compare.add_argument("--label", help="run folder name of a variant (one algorithm with --hyperparams, e.g. an ablation)")
+    compare.add_argument("--config", help="YAML file of env settings for training and evaluation (eadrl config)")
     compare.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
     compare.add_argument("--workers", type=_positive_int, default=1, help="jobs at a time (local processes; default: 1)")
     compare.add_argument("--ray-address", help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray)")

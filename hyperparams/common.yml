@@ -28,6 +28,10 @@ eadrl/RoadBends-v0:
   <<: *default
   eval_every: 2000
   eval_episodes: 5
+eadrl/RoadAdverse-v0:
+  <<: *default
+  eval_every: 2000
+  eval_episodes: 5
 sea-parallel:
   <<: *default
   eval_every: 5000

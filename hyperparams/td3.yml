@@ -4,4 +4,5 @@ eadrl/SeaEncounter-v0: {}
 eadrl/SeaImazu-v0: {}
 eadrl/RoadHighway-v0: {}
 eadrl/RoadBends-v0: {}
+eadrl/RoadAdverse-v0: {}
 sea-parallel: {}

@@ -238,6 +238,15 @@ class TrainingJob:
     hyperparams: dict[str, Any] = field(default_factory=dict)
     n_vessels: int = 5
     threads: int = 1
+    #: the run folder's name under ``<out>/<env>/`` (the algorithm's name, or a variant's label)
+    label: str = ""
+    #: env config settings (``--config``), for training and evaluation alike
+    env_config: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """The run's label, else its algorithm."""
+        return self.label or self.algorithm
 
     @property
     def done_file(self) -> Path:
@@ -265,12 +274,13 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
         json.dumps({**asdict(job), "eval_seeds": seeds, "eval_every": settings.get("eval_every")}, indent=2) + "\n"
     )
     started = time.perf_counter()
-    env = make_training_env(job.env, job.n_vessels)
+    env = make_training_env(job.env, job.n_vessels, job.env_config)
     model = build_model(job.algorithm, env, settings, job.seed)
     model.set_logger(configure(str(run_dir), ["csv", "tensorboard"]))
     callbacks = [
         EvaluationCallback(
-            lambda: make_evaluation_env(job.env, job.n_vessels), seeds, int(settings.get("eval_every", 1000)),
+            lambda: make_evaluation_env(job.env, job.n_vessels, job.env_config), seeds,
+            int(settings.get("eval_every", 1000)),
             run_dir / "evaluations.csv",
         ),
         TrainingEpisodeLog(run_dir / "training_episodes.csv"),
@@ -280,6 +290,7 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
     env.close()
     record = {
         "algorithm": job.algorithm,
+        "label": job.name,
         "env": job.env,
         "seed": job.seed,
         "steps": int(model.num_timesteps),
@@ -313,15 +324,25 @@ def compare_jobs(
     n_vessels: int = 5,
     threads: int = 1,
     overrides: Mapping[str, Any] | None = None,
+    label: str | None = None,
+    env_config: Mapping[str, Any] | None = None,
 ) -> list[TrainingJob]:
     """The jobs of a comparison, seed by seed (so that an interrupted comparison has every algorithm on the seeds it
     finished), their settings from ``hyperparams/`` with ``overrides`` applied to every algorithm that takes them (a
     shared setting to all alike; e.g. EADRL's stage caps only to EADRL).
 
-    :raises ValueError: a bad budget, or an override no algorithm takes
+    :param label: run folder name of a variant (an ablation: one algorithm with ``overrides``) instead of the
+        algorithm's name
+    :param env_config: env settings for training and evaluation (:func:`load_env_config`)
+    :raises ValueError: a bad budget or label, or an override no algorithm takes
     """
     if steps < 1:
         raise ValueError(f"--steps must be positive, got {steps}")
+    if label is not None:
+        if len(algorithms) != 1:
+            raise ValueError(f"--label names one variant: give one algorithm, got {list(algorithms)}")
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]*", label):
+            raise ValueError(f"--label must be a folder name of letters, digits and _.+-, got {label!r}")
     overrides = dict(overrides or {})
     settings = {}
     for algorithm in algorithms:
@@ -333,8 +354,8 @@ def compare_jobs(
     if unused:
         raise ValueError(f"--hyperparams: no algorithm of {list(algorithms)} takes {unused}")
     return [
-        TrainingJob(algorithm, env, seed, steps, str(out / env_folder_name(env) / algorithm / f"seed_{seed}"),
-                    settings[algorithm], n_vessels, threads)
+        TrainingJob(algorithm, env, seed, steps, str(out / env_folder_name(env) / (label or algorithm) / f"seed_{seed}"),
+                    settings[algorithm], n_vessels, threads, label or "", dict(env_config or {}))
         for seed in seeds
         for algorithm in algorithms
     ]  # fmt: skip
@@ -442,9 +463,11 @@ def world_of(env: str) -> str | None:
     return "road" if env.startswith("eadrl/Road") else None
 
 
-def baseline_score(env: str, n_vessels: int = 5, eval_episodes: int = 10) -> tuple[str, float] | None:
+def baseline_score(
+    env: str, n_vessels: int = 5, eval_episodes: int = 10, env_config: Mapping[str, Any] | None = None
+) -> tuple[str, float] | None:
     """The best classical controller of the env's world on the protocol's evaluation episodes (the callback's seeds
-    and return): (name, mean return); None outside the two worlds."""
+    and return) under ``env_config``: (name, mean return); None outside the two worlds."""
     from eadrl.evaluation.callback import evaluate_episodes
     from eadrl.evaluation.policy import CLASSICAL_POLICIES, make_policy
     from eadrl.evaluation.suites import VALIDATION_SEED_BASE
@@ -456,7 +479,7 @@ def baseline_score(env: str, n_vessels: int = 5, eval_episodes: int = 10) -> tup
     scores = {}
     for name in (name for name, (policy_world, _) in CLASSICAL_POLICIES.items() if policy_world == world):
         policy = make_policy(name)
-        evaluation_env = make_evaluation_env(env, n_vessels, policy.env_overrides)
+        evaluation_env = make_evaluation_env(env, n_vessels, {**(env_config or {}), **policy.env_overrides})
         try:
             scores[name] = float(np.mean([row["return"] for row in evaluate_episodes(policy, evaluation_env, seeds)]))
         finally:
