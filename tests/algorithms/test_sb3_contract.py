@@ -5,13 +5,14 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3 import TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from eadrl.algorithms import DRL, EADRL, D2RLStyle
 
@@ -32,6 +33,15 @@ def test_overridden_hooks_keep_their_signatures() -> None:
         "infos",
     ]
     assert params(OffPolicyAlgorithm._on_step) == ["self"]
+    assert params(OffPolicyAlgorithm._setup_learn) == [
+        "self",
+        "total_timesteps",
+        "callback",
+        "reset_num_timesteps",
+        "tb_log_name",
+        "progress_bar",
+    ]
+    assert params(BaseAlgorithm.save) == ["self", "path", "exclude", "include"]
     assert params(OffPolicyAlgorithm.dump_logs) == ["self"]
     assert params(OffPolicyAlgorithm.load_replay_buffer) == ["self", "path", "truncate_last_traj"]
     assert params(TD3._setup_model) == ["self"]
@@ -52,6 +62,9 @@ def test_overridden_hooks_keep_their_signatures() -> None:
         for name in ("_sample_action", "_store_transition", "train", "learn", "load_replay_buffer"):
             assert params(getattr(cls, name)) == params(getattr(TD3, name)), (cls.__name__, name)
     assert params(EADRL.predict) == params(BaseAlgorithm.predict)
+    assert params(EADRL._setup_learn) == params(OffPolicyAlgorithm._setup_learn)
+    assert params(EADRL.save) == params(BaseAlgorithm.save)
+    assert params(EADRL.load) == params(DRL.load) == params(BaseAlgorithm.load)
 
 
 def test_td3_constructor_takes_every_keyword_drl_passes() -> None:
@@ -66,8 +79,9 @@ def test_relied_on_data_structures() -> None:
     assert ReplayBufferSamples._fields == ("observations", "actions", "next_observations", "dones", "rewards", "discounts")
     # EADRL reads the critic/actor losses TD3.train records, from the logger's current values
     assert "name_to_value" in vars(Logger(folder=None, output_formats=[]))
-    # D2RL-style reads reset infos from the innermost VecEnv
-    assert isinstance(inspect.getattr_static(VecEnv, "unwrapped"), property)
+    # EADRL copies VecNormalize's observation statistics into a saved model
+    vec_normalize = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+    assert {"obs_rms", "clip_obs", "epsilon", "norm_obs"} <= set(vars(vec_normalize))
 
 
 def test_td3_train_records_the_losses_eadrl_reads() -> None:

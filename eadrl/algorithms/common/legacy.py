@@ -32,4 +32,4 @@ def register_legacy_modules() -> None:
             module = importlib.import_module(new)
             sys.modules[old] = module
             parent, _, name = old.rpartition(".")
-            setattr(sys.modules[parent], name, module)
+            setattr(sys.modules.get(parent) or importlib.import_module(parent), name, module)
