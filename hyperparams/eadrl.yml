@@ -1,9 +1,15 @@
 # EADRL's own settings per env (on top of common.yml): none. Its stage 1 (function learning) ends at the latest
 # after a quarter of the budget (function_learning_share, the default) and at the earliest after 2,000 steps.
 Pendulum-v1: {}
-eadrl/SeaEncounter-v0: {}
-eadrl/SeaImazu-v0: {}
-eadrl/RoadHighway-v0: {}
-eadrl/RoadBends-v0: {}
-eadrl/RoadAdverse-v0: {}
-sea-parallel: {}
+# On the sea and the road the classic states are the declared cells refined by leaders (the "auto" partition) with
+# up to 2,048 of them: `python benchmarks/classic_states.py --world sea --episodes 100` (LOS, 15,251 observations)
+# opens 515-591 at radius 0.1, and the declared cells alone leave a median quantisation error of 0.37 (sea) and put
+# 91 % of keep-lane's road observations in one cell (`--world road --episodes 10`), against 0.05 refined.
+navigation: &navigation
+  max_classic_states: 2048
+eadrl/SeaEncounter-v0: *navigation
+eadrl/SeaImazu-v0: *navigation
+eadrl/RoadHighway-v0: *navigation
+eadrl/RoadBends-v0: *navigation
+eadrl/RoadAdverse-v0: *navigation
+sea-parallel: *navigation

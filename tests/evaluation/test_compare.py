@@ -136,3 +136,18 @@ if __name__ == "__main__":
     while time.monotonic() < deadline and Path(f"/proc/{worker}").exists():
         time.sleep(0.2)
     assert not Path(f"/proc/{worker}").exists(), "the pool worker outlived its parent"
+
+
+def test_a_labelled_variant_gets_its_own_run_folders_and_env_config(tmp_path: Path) -> None:
+    config = {"action_mode": "lane", "decision_interval_s": 0.2}
+    [job] = compare_jobs(
+        ["EADRL"], "eadrl/RoadAdverse-v0", [3], 100, tmp_path, overrides={"classic_mix_fraction": 0.0},
+        label="EADRL-no-classic-share", env_config=config,
+    )  # fmt: skip
+    assert job.run_dir == str(tmp_path / "eadrl-RoadAdverse-v0" / "EADRL-no-classic-share" / "seed_3")
+    assert job.name == "EADRL-no-classic-share" and job.algorithm == "EADRL"
+    assert job.hyperparams["classic_mix_fraction"] == 0.0 and job.env_config == config
+    with pytest.raises(ValueError, match="--label names one variant: give one algorithm"):
+        compare_jobs(["EADRL", "TD3"], "Pendulum-v1", [0], 100, tmp_path, label="x")
+    with pytest.raises(ValueError, match="--label must be a folder name"):
+        compare_jobs(["TD3"], "Pendulum-v1", [0], 100, tmp_path, label="../up")
