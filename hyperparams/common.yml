@@ -28,9 +28,9 @@ eadrl/RoadBends-v0:
   <<: *default
   eval_every: 2000
   eval_episodes: 5
-eadrl/RoadAdverse-v0:
+eadrl/RoadAdverse-v0:  # evaluation episodes run on TraCI and take ~10 s each: fewer evaluations
   <<: *default
-  eval_every: 2000
+  eval_every: 3000
   eval_episodes: 5
 sea-parallel:
   <<: *default
