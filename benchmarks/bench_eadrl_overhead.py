@@ -3,8 +3,9 @@
 Two parts, on one torch thread (run on an otherwise idle machine; ``taskset -c 0`` steadies the numbers):
 
 * **Per call** (one env, ``n_envs=1``): the observed-behaviour classifier (learned leader clustering on
-  Pendulum-v1 observations; the declared partition of ``eadrl/SeaEncounter-v0``), the action grid and one
-  ``add_classic`` into the pool -- best of 5 repeats of ``--calls`` calls each.
+  Pendulum-v1 observations; the declared cells of ``eadrl/SeaEncounter-v0`` refined by leaders), the action grid,
+  one ``add_behaviours`` into the pool and one draw of a batch with its classic part -- best of 5 repeats of
+  ``--calls`` calls each.
 * **Training wall time** on Pendulum-v1 for ``--steps`` env steps: DRL (TD3 with Gaussian noise), EADRL kept in
   the function learning stage for the whole budget (classifier and pool act at every step: the worst case)
   and EADRL switching half way. Also with ``learning_starts = steps`` (no gradient step), which isolates the
@@ -70,19 +71,23 @@ def time_case(name: str, space: spaces.Box, partition: Any, observations: np.nda
     ids = classifier.observe_states(obs)
     scaled = np.array([[0.3]], dtype=np.float32)
     action_ids = classifier.observe_actions(scaled)
-    classic, classic_action = classifier.classic_states(ids, obs), classifier.classic_actions(action_ids)
     reward, done = np.array([-1.0], dtype=np.float32), np.array([0.0], dtype=np.float32)
     infos: list[dict[str, Any]] = [{}]
 
     def add() -> None:
-        pool.add_classic(ids, action_ids, classic, classic_action, reward, ids, classic, done, infos)
+        pool.add_behaviours(obs, obs, scaled, reward, done, infos, ids, action_ids, ids)
 
     def full_step() -> None:
         state_ids = classifier.observe_states(obs)
-        next_classic = classifier.classic_states(state_ids, obs)
+        classifier.classic_states(state_ids, obs)
         new_action_ids = classifier.observe_actions(scaled)
         classifier.classic_actions(new_action_ids)
-        pool.add_classic(state_ids, new_action_ids, next_classic, classic_action, reward, state_ids, next_classic, done, infos)
+        pool.add_behaviours(obs, obs, scaled, reward, done, infos, state_ids, new_action_ids, state_ids)
+
+    for _ in range(300):  # rows to sample from
+        add()
+    pool.classic_fraction = 0.1
+    pool.set_classic_tables(classifier.states.states, classifier.actions.points)
 
     return [
         (f"{name} ({classifier.n_classic_states} classic states, D={space.shape[0]})", 0.0),
@@ -92,8 +97,9 @@ def time_case(name: str, space: spaces.Box, partition: Any, observations: np.nda
             "observe_actions + classic_actions",
             best_us_per_call(lambda: classifier.classic_actions(classifier.observe_actions(scaled)), calls),
         ),
-        ("pool.add_classic", best_us_per_call(add, calls)),
+        ("pool.add_behaviours", best_us_per_call(add, calls)),
         ("whole stage-1 step (all of the above)", best_us_per_call(full_step, calls)),
+        ("pool.sample(128), a tenth classic views", best_us_per_call(lambda: pool.sample(128), calls)),
     ]
 
 

@@ -125,6 +125,13 @@ class EADRL(DRL):
     Gaussian action noise (``action_noise``, default N(0, ``exploration_noise_std``)); ``classic_mix_fraction`` of
     each batch are still classic views.
 
+    **Defaults** (our choices). ``state_radius`` 0.1, ``function_learning_noise_std`` 0.1 and
+    ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
+    pair, no raw stage-1 data; the sweep, ``benchmarks/sweep_eadrl_defaults.py``, went with it and is in the git
+    history); ``function_learning_classic_fraction`` 0.5 is an even mix, unmeasured; the partition mode, by
+    ``benchmarks/classic_states.py``. The study of RESULTS.md ("Training stability") ablates the classic share and
+    stage 1 under the comparison protocol.
+
     **Observation normalisation.** The classifier works on the observations the env emits; under ``VecNormalize``
     stage 1 un-normalises the policy's inputs with the env's statistics, and a saved model keeps a copy of them so
     that a stage-1 model loaded without its VecNormalize acts the same on the same normalised inputs.
