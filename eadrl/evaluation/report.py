@@ -163,7 +163,7 @@ def load_training_run(path: Path) -> TrainingRun:
     done = _read_json(path / "done.json") if (path / "done.json").is_file() else None
     return TrainingRun(
         path=path,
-        algorithm=str(job["algorithm"]),
+        algorithm=str(job.get("label") or job["algorithm"]),  # a labelled variant (ablation) is its own curve
         env=str(job["env"]),
         seed=int(job["seed"]),
         steps=int(job["steps"]),

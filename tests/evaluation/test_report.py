@@ -382,3 +382,12 @@ def test_bad_metadata_raises(tmp_path: Path) -> None:
     pd.read_csv(run / "evaluations.csv").drop(columns="return").to_csv(run / "evaluations.csv", index=False)
     with pytest.raises(ValueError, match=r"evaluations\.csv: missing columns return"):
         find_inputs([run])
+
+
+def test_a_labelled_variant_is_its_own_algorithm(tmp_path: Path) -> None:
+    plain = write_training_run(tmp_path, "EADRL", 0)
+    variant = write_training_run(tmp_path, "EADRL-no-classic-share", 0)
+    job = json.loads((variant / "job.json").read_text())
+    _write_json(variant / "job.json", {**job, "algorithm": "EADRL", "label": "EADRL-no-classic-share"})
+    runs, _ = find_inputs([plain, variant])
+    assert sorted(r.algorithm for r in runs) == ["EADRL", "EADRL-no-classic-share"]
