@@ -1,0 +1,117 @@
+"""Check a comparison against the EADRL issue's goal: EADRL's dispersion across time and maximum drawdown at most
+half of TD3's, with a final IQM inside TD3's interval or above it.
+
+Reads the ``stability.json`` that ``eadrl compare`` writes beside each env's algorithm folders and prints, per env,
+one markdown row per algorithm: its values and TD3's (mean over runs [95 % bootstrap interval]), the ratio and
+whether the goal holds. Other algorithms and variants in the same file (ablations) get the same rows against TD3.
+
+With ``--after-switch`` the two curve metrics are also computed over the evaluations from EADRL's median switch
+step on (the window of the paper's own measure in ``stability.json``), for every algorithm alike: the whole-run
+drawdown is dominated by the fall before learning starts, which every algorithm shows.
+
+    python scripts/stability_goal.py runs/study/*/stability.json --after-switch
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eadrl.evaluation.compare import evaluation_curve
+from eadrl.evaluation.stability import bootstrap_interval, dispersion_across_time, max_drawdown
+
+#: metric of ``per_run`` -> the largest ratio to TD3's that meets the goal
+HALVED = ("dispersion_across_time", "max_drawdown")
+
+
+def interval(value: dict[str, float]) -> str:
+    return f"{value['mean']:.4g} [{value['low']:.4g}, {value['high']:.4g}]"
+
+
+def goal_rows(stability: dict[str, Any], reference: str = "TD3") -> list[str]:
+    """Markdown rows of every algorithm of one ``stability.json`` against ``reference``."""
+    algorithms = stability["algorithms"]
+    if reference not in algorithms:
+        raise ValueError(f"{stability['env']}: no {reference} runs to compare with (algorithms: {sorted(algorithms)})")
+    base = algorithms[reference]
+    rows = []
+    for name, entry in sorted(algorithms.items()):
+        if name == reference:
+            continue
+        checks = []
+        for metric in HALVED:
+            mine, theirs = entry["per_run"][metric], base["per_run"][metric]
+            ratio = mine["mean"] / theirs["mean"] if theirs["mean"] else float("nan")
+            checks.append(f"{interval(mine)} vs {interval(theirs)}: {ratio:.2f}x, {'met' if ratio <= 0.5 else 'not met'}")
+        mine_iqm, their_iqm = entry["final_iqm"], base["final_iqm"]
+        inside = mine_iqm["point"] >= their_iqm["low"]
+        checks.append(
+            f"{mine_iqm['point']:.4g} [{mine_iqm['low']:.4g}, {mine_iqm['high']:.4g}] vs "
+            f"{their_iqm['point']:.4g} [{their_iqm['low']:.4g}, {their_iqm['high']:.4g}]: {'met' if inside else 'not met'}"
+        )
+        rows.append(
+            f"| {stability['env']} | {name} ({entry['n_runs']}) vs {reference} ({base['n_runs']}) | "
+            + " | ".join(checks)
+            + " |"
+        )
+    return rows
+
+
+def after_switch(stability: dict[str, Any], env_dir: Path) -> dict[str, dict[str, dict[str, float]]]:
+    """Per algorithm, dispersion across time and maximum drawdown over the evaluations from the window's start."""
+    start = float(stability["paper_std_window_steps"][0])
+    result: dict[str, dict[str, dict[str, float]]] = {}
+    for name in stability["algorithms"]:
+        per_run: dict[str, list[float]] = {metric: [] for metric in HALVED}
+        for done in sorted((env_dir / name).glob("seed_*/done.json")):
+            steps, values = evaluation_curve(done.parent)
+            keep = steps >= start
+            per_run["dispersion_across_time"].append(dispersion_across_time(steps[keep], values[keep]))
+            per_run["max_drawdown"].append(max_drawdown(values[keep]))
+        result[name] = {}
+        for metric, values_ in per_run.items():
+            mean, low, high = bootstrap_interval(np.array(values_), np.mean)
+            result[name][metric] = {"mean": mean, "low": low, "high": high}
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("files", nargs="+", type=Path, help="stability.json files written by eadrl compare")
+    parser.add_argument("--after-switch", action="store_true", help="also the curve metrics from EADRL's median switch")
+    args = parser.parse_args()
+    print("| env | runs | dispersion across time (goal: ratio <= 0.5) | maximum drawdown (goal: ratio <= 0.5) | final IQM "
+          "(goal: at least TD3's lower bound) |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    stabilities = [(path, json.loads(path.read_text())) for path in args.files]
+    for _, stability in stabilities:
+        for row in goal_rows(stability):
+            print(row)
+    if args.after_switch:
+        print("\nFrom EADRL's median switch step on (the same evaluations for every algorithm):\n")
+        print(
+            "| env | from step | runs | dispersion across time (goal: ratio <= 0.5) | maximum drawdown (goal: ratio <= 0.5) |"
+        )
+        print("|---|---|---|---|---|")
+        for path, stability in stabilities:
+            windowed = after_switch(stability, path.parent)
+            start = stability["paper_std_window_steps"][0]
+            for name in sorted(windowed):
+                if name == "TD3":
+                    continue
+                cells = []
+                for metric in HALVED:
+                    mine, theirs = windowed[name][metric], windowed["TD3"][metric]
+                    ratio = mine["mean"] / theirs["mean"] if theirs["mean"] else float("nan")
+                    cells.append(
+                        f"{interval(mine)} vs {interval(theirs)}: {ratio:.2f}x, {'met' if ratio <= 0.5 else 'not met'}"
+                    )
+                print(f"| {stability['env']} | {start:.0f} | {name} vs TD3 | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
