@@ -28,6 +28,7 @@ import numpy as np
 
 from eadrl.data_paths import PROJECT_ROOT
 from eadrl.envs.maritime.envs import SeaParallelEnv
+from eadrl.io import atomic_write, write_text_atomic
 
 #: the EADRL model trained for the Singapore EBG encounter, shipped with the project (``models/README.md``)
 BUNDLED_EBG_MODEL = PROJECT_ROOT / "models" / "eadrl_singapore_ebg.zip"
@@ -36,8 +37,22 @@ ENV_CONFIG_FILE = "env_config.yaml"
 #: how the bundled model was trained (``models/README.md``), for the message when it no longer fits the env
 BUNDLED_EBG_RETRAIN = (
     "eadrl train --env sea-parallel --vessels 5 --steps 300000 --gradient-steps 5 --seed 0 --out runs/ebg_model_g5, "
-    "then pass --model runs/ebg_model_g5/model.zip (or copy it to models/eadrl_singapore_ebg.zip, models/README.md)"
+    "then pass --model runs/ebg_model_g5/model.zip (or copy it to models/eadrl_singapore_ebg.zip and update its digest in "
+    "models/SHA256SUMS, models/README.md)"
 )
+#: ``--trust-model`` of the commands that load a saved model (:func:`eadrl.algorithms.common.model_files.load_model`)
+TRUST_MODEL_HELP = (
+    "unpickle the model file's Python objects as stable-baselines3 does: this runs code the file names, so only for a "
+    "file you trust (default: rebuild them safely and refuse what cannot be)"
+)
+
+
+def _write_table_atomic(rows: list[dict], path: Path, columns: Sequence[str]) -> None:
+    """``write_table`` through :func:`~eadrl.io.atomic_write` (an interrupted run leaves the old table whole)."""
+    from eadrl.envs.common.trace import write_table
+
+    with atomic_write(path) as temporary:
+        write_table(rows, temporary, columns)
 
 
 def _run_los_episode(env: SeaParallelEnv, seed: int, render_step: int | None = None) -> tuple[list[dict], list[dict], Any]:
@@ -62,7 +77,7 @@ def _demo(args: argparse.Namespace) -> int:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from eadrl.envs.common.trace import EPISODE_COLUMNS, STEP_COLUMNS, write_table
+    from eadrl.envs.common.trace import EPISODE_COLUMNS, STEP_COLUMNS
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -71,8 +86,8 @@ def _demo(args: argparse.Namespace) -> int:
     closest = min(steps, key=lambda row: row["min_distance_m"])
     # The episode is deterministic under its seed: replay it to draw the scene at the closest approach.
     _, _, frame = _run_los_episode(env, args.seed, render_step=int(closest["step"]))
-    write_table(steps, out / "steps.csv", STEP_COLUMNS)
-    write_table(episodes, out / "episodes.csv", EPISODE_COLUMNS)
+    _write_table_atomic(steps, out / "steps.csv", STEP_COLUMNS)
+    _write_table_atomic(episodes, out / "episodes.csv", EPISODE_COLUMNS)
     matplotlib.image.imsave(out / "closest_approach.png", frame)
     figure = Figure(figsize=(6.4, 6.4), dpi=100)
     FigureCanvasAgg(figure)
@@ -101,7 +116,7 @@ def _replay(args: argparse.Namespace) -> int:
     import torch
 
     from eadrl.ais.envs import SINGAPORE_EBG_FILE, AISParallelEnv, replay_of
-    from eadrl.envs.common.trace import EPISODE_COLUMNS, STEP_COLUMNS, write_table
+    from eadrl.envs.common.trace import EPISODE_COLUMNS, STEP_COLUMNS
     from eadrl.evaluation.policy import make_policy, policy_world
     from eadrl.evaluation.runner import run_episode
     from eadrl.figures import plot_replay
@@ -112,13 +127,13 @@ def _replay(args: argparse.Namespace) -> int:
     if policy_world(args.model) == "road":
         raise ValueError(f"--model {args.model!r} drives a car; replay drives vessels")
     algorithm = "EADRL" if bundled and args.algorithm is None else args.algorithm
-    policy = make_policy(args.model, algorithm, retrain=BUNDLED_EBG_RETRAIN if bundled else None)
+    policy = make_policy(args.model, algorithm, retrain=BUNDLED_EBG_RETRAIN if bundled else None, trust_model=args.trust_model)
     label = "bundled EADRL model" if bundled else args.model
     env = AISParallelEnv(scenario_file=scenario_file)
     result = run_episode(env, policy, args.seed)
     out = Path(args.out)
-    write_table(result.steps, out / "steps.csv", STEP_COLUMNS)
-    write_table(result.rows, out / "episodes.csv", EPISODE_COLUMNS)
+    _write_table_atomic(result.steps, out / "steps.csv", STEP_COLUMNS)
+    _write_table_atomic(result.rows, out / "episodes.csv", EPISODE_COLUMNS)
     replay = replay_of(scenario_file)
     summary = plot_replay(result.steps, replay, out, title=f"{scenario_file.stem}: {label}")
     length = float(replay.scenario().vessels[0].length_m or env.task.model.length_m)
@@ -167,7 +182,8 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
     from eadrl.figures import pairwise_distances, tracks_by_agent
 
     rows, steps = evaluate_policy(policy, get_suite("ebg"), n_episodes, progress=progress)
-    rows.to_csv(out / "ebg_suite_episodes.csv", index=False)
+    with atomic_write(out / "ebg_suite_episodes.csv") as temporary:
+        rows.to_csv(temporary, index=False)
     starts = []
     for episode in sorted(int(e) for e in rows["episode"].unique()):
         group = rows[rows["episode"] == episode]
@@ -203,7 +219,7 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
         "arrived": spread("arrived"),
         "episodes": starts,
     }
-    (out / "ebg_suite.json").write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    write_text_atomic(out / "ebg_suite.json", json.dumps(_json_safe(summary), indent=2) + "\n")
     return summary
 
 
@@ -213,6 +229,7 @@ def _train(args: argparse.Namespace) -> int:
 
     import torch
 
+    from eadrl.algorithms.common.model_files import save_model
     from eadrl.evaluation.compare import build_model, load_env_config, make_training_env
 
     torch.set_num_threads(args.threads)
@@ -224,7 +241,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.config}: {error}" if args.config else str(error)) from None
     out.mkdir(parents=True, exist_ok=True)
     if args.config:  # the env's settings, to reproduce the run and to evaluate the model on its env
-        (out / ENV_CONFIG_FILE).write_text(Path(args.config).read_text())
+        write_text_atomic(out / ENV_CONFIG_FILE, Path(args.config).read_text())
     settings: dict[str, Any] = {
         "learning_starts": args.learning_starts,
         "batch_size": args.batch_size,
@@ -234,11 +251,11 @@ def _train(args: argparse.Namespace) -> int:
         "tensorboard_log": str(out / "tensorboard") if args.tensorboard else None,
     }
     model = build_model(args.algorithm, env, settings, args.seed, verbose=1)
-    (out / "command.txt").write_text(shlex.join(["eadrl", *args.argv]) + "\n")
+    write_text_atomic(out / "command.txt", shlex.join(["eadrl", *args.argv]) + "\n")
     record = {**vars(args), "env_config": env_config}
-    (out / "args.json").write_text(json.dumps(record, default=str, indent=2) + "\n")
+    write_text_atomic(out / "args.json", json.dumps(record, default=str, indent=2) + "\n")
     model.learn(total_timesteps=args.steps, progress_bar=not args.quiet)
-    model.save(out / "model.zip")
+    save_model(model, out / "model.zip")
     env.close()  # a road env gives up the process's libsumo simulation
     print(f"saved {out / 'model.zip'} after {model.num_timesteps} steps")
     return 0
@@ -251,7 +268,7 @@ def _format_interval(value: dict[str, float]) -> str:
 def _evaluate(args: argparse.Namespace) -> int:
     import json
 
-    from eadrl.envs.common.trace import STEP_COLUMNS, write_table
+    from eadrl.envs.common.trace import STEP_COLUMNS
     from eadrl.evaluation.metrics import aggregate
     from eadrl.evaluation.policy import make_policy, policy_world
     from eadrl.evaluation.report import build_report
@@ -264,12 +281,13 @@ def _evaluate(args: argparse.Namespace) -> int:
     else:
         _note_training_config(args.policy)
     check_policy_world(policy_world(args.policy), [suite])
-    policy = make_policy(args.policy, args.algorithm)
+    policy = make_policy(args.policy, args.algorithm, trust_model=args.trust_model)
     rows, steps = evaluate_policy(policy, suite, args.episodes, progress=not args.quiet)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows.to_csv(out / "episodes.csv", index=False)
-    write_table(steps, out / "steps.csv", STEP_COLUMNS)
+    with atomic_write(out / "episodes.csv") as temporary:
+        rows.to_csv(temporary, index=False)
+    _write_table_atomic(steps, out / "steps.csv", STEP_COLUMNS)
     summary = {
         "suite": suite.name,
         "world": suite.world,
@@ -281,7 +299,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "env_config": args.config,
         **aggregate(rows, suite.world, seed=args.seed),
     }
-    (out / "metrics.json").write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    write_text_atomic(out / "metrics.json", json.dumps(_json_safe(summary), indent=2) + "\n")
     build_report([out], out, progress=False)
     print(f"{policy.name} on {suite.name}: {summary['n_episodes']} episodes, {len(rows)} vehicle rows (mean [95% CI])")
     print(f"  {'iqm_return':<34} {_format_interval(summary['iqm_return'])}")
@@ -440,6 +458,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="saved model, a sea controller (los, pp, apf, colregs-rules) or const:a1,a2 (default: the bundled EADRL model)",
     )
     replay.add_argument("--algorithm", choices=algorithms, help="class of the saved model (default: from its run folder)")
+    replay.add_argument(
+        "--trust-model",
+        action="store_true",
+        help=TRUST_MODEL_HELP,
+    )
     replay.add_argument("--seed", type=int, default=0)
     replay.add_argument("--out", default="runs/replay", help="output folder (default: runs/replay)")
     replay.add_argument(
@@ -457,6 +480,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--policy", required=True, help=f"MODEL.zip, {classical} or const:a1,a2,...")
     evaluate.add_argument("--algorithm", choices=algorithms, help="class of a saved model (default: from its run folder)")
+    evaluate.add_argument(
+        "--trust-model",
+        action="store_true",
+        help=TRUST_MODEL_HELP,
+    )
     evaluate.add_argument("--suite", required=True, choices=tuple(SUITES), help="evaluation suite (seeds from 1,000,000)")
     evaluate.add_argument("--episodes", type=_positive_int, help="run only the suite's first N episodes")
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the bootstrap intervals (default: 0)")

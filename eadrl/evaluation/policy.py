@@ -183,14 +183,18 @@ def model_algorithm(path: Path, algorithm: str | None = None) -> str:
     raise ValueError(f"{path}: no job.json or args.json beside the model names its algorithm; give --algorithm")
 
 
-def make_policy(spec: str, algorithm: str | None = None, retrain: str | None = None) -> Policy:
+def make_policy(spec: str, algorithm: str | None = None, retrain: str | None = None, trust_model: bool = False) -> Policy:
     """The policy a command-line spec names: a classical controller (:data:`CLASSICAL_POLICIES`), ``const:a1,a2,...``
     or the path of a saved model (its class from ``algorithm``, else from its run folder).
+
+    A saved model is loaded by :func:`~eadrl.algorithms.common.model_files.load_model`: a bundled one is checked by
+    digest, and no pickled field of the file is unpickled unless ``trust_model`` (``--trust-model``).
 
     A saved model is checked against the env when an episode starts (:func:`check_model_spaces`); ``retrain`` is the
     command its error message gives (default: from the run folder's ``command.txt``, ``job.json`` or ``args.json``).
 
-    :raises ValueError: unknown name, a malformed constant or an unknown algorithm
+    :raises ValueError: unknown name, a malformed constant, an unknown algorithm, or a model file refused
+        (:class:`~eadrl.algorithms.common.model_files.ModelFileError`)
     :raises FileNotFoundError: no model at the path
     """
     if spec in CLASSICAL_POLICIES:
@@ -209,7 +213,8 @@ def make_policy(spec: str, algorithm: str | None = None, retrain: str | None = N
     if not path.is_file():
         raise FileNotFoundError(f"--policy: no saved model at {path}")
     from eadrl.algorithms import algorithm_class
+    from eadrl.algorithms.common.model_files import load_model
 
     name = model_algorithm(path, algorithm)
-    model = algorithm_class(name).load(path, device="cpu")
+    model = load_model(path, algorithm_class(name), device="cpu", trust_model=trust_model)
     return ModelPolicy(model, f"{name}:{path.parent.name}/{path.name}", str(path), retrain or _retrain_command(path))
