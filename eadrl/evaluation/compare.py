@@ -31,6 +31,7 @@ import yaml
 
 from eadrl.algorithms import ALGORITHMS
 from eadrl.data_paths import PROJECT_ROOT
+from eadrl.io import write_text_atomic
 
 HYPERPARAMS_DIR = PROJECT_ROOT / "hyperparams"
 #: settings of ``hyperparams/common.yml`` that an algorithm's own file may not change (the protocol)
@@ -260,6 +261,7 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.logger import configure
 
+    from eadrl.algorithms.common.model_files import save_model
     from eadrl.evaluation.callback import EvaluationCallback, TrainingEpisodeLog
     from eadrl.evaluation.suites import VALIDATION_SEED_BASE
 
@@ -286,7 +288,7 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
         TrainingEpisodeLog(run_dir / "training_episodes.csv"),
     ]  # fmt: skip
     model.learn(total_timesteps=job.steps, callback=callbacks, progress_bar=False)
-    model.save(run_dir / "model.zip")
+    save_model(model, run_dir / "model.zip")
     env.close()
     record = {
         "algorithm": job.algorithm,
@@ -297,7 +299,7 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
         "wall_s": round(time.perf_counter() - started, 1),
         "switch_step": getattr(model, "switch_step", None),
     }
-    job.done_file.write_text(json.dumps(record, indent=2) + "\n")
+    write_text_atomic(job.done_file, json.dumps(record, indent=2) + "\n")  # the mark that the job finished
     return record
 
 
@@ -523,7 +525,7 @@ def summarise_comparison(env_dir: Path, baseline: tuple[str, float] | None = Non
         "baseline": None if baseline is None else {"policy": baseline[0], "mean_return": baseline[1]},
         "algorithms": summary,
     }
-    (env_dir / "stability.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
+    write_text_atomic(env_dir / "stability.json", json.dumps(result, indent=2, default=float) + "\n")
     return result
 
 
