@@ -21,6 +21,9 @@ positions (:func:`eadrl.ais.cleaning.clean_positions` counts them as not shifted
 Compressed files (``.zip``, ``.gz``, ``.bz2``, ``.xz``; ``.zst`` with the ``zstandard`` package) are read
 through pandas' compression inference. A file line is reported for every problem: data row ``i`` (0-based) is
 line ``i + 2``, the header being line 1 (files without blank lines or quoted line breaks).
+
+Times must parse and lie in the window of :mod:`eadrl.ais.records` (2000-01-01 to 2100-01-01 UTC); any other is a
+problem of its line.
 """
 
 from __future__ import annotations
@@ -37,7 +40,15 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from eadrl.ais.errors import AISFormatError
-from eadrl.ais.records import RECORD_COLUMNS, build_records, mask_sentinels
+from eadrl.ais.records import (
+    EARLIEST_UNIX_S,
+    LATEST_UNIX_S,
+    RECORD_COLUMNS,
+    TIME_WINDOW,
+    build_records,
+    mask_sentinels,
+    times_in_window,
+)
 
 #: Schema fields a CSV column can map to (see :mod:`eadrl.ais.records`).
 CSV_FIELDS: tuple[str, ...] = (
@@ -140,11 +151,12 @@ class CsvDialect:
         return [column for name, column in self.columns.items() if name not in self.optional]
 
     def time_expected(self) -> str:
-        return {
+        what = {
             "ISO8601": "an ISO 8601 time such as 2022-03-02T02:00:00",
             "unix_s": "Unix seconds",
             "unix_ms": "Unix milliseconds",
         }.get(self.time_format, f"a time in the format {self.time_format!r}")
+        return f"{what}, {TIME_WINDOW}"
 
 
 MARINECADASTRE = CsvDialect(
@@ -230,15 +242,18 @@ def _numbers(table: pd.DataFrame, column: str, field: str, report: _Problems, ba
 
 
 def _times(table: pd.DataFrame, dialect: CsvDialect, report: _Problems, bad: np.ndarray) -> pd.DatetimeIndex:
+    """The time column; cells that do not parse or lie outside the accepted window are reported (NaT)."""
     column = dialect.columns["time"]
     text = table[column].fillna("").astype(str)
     if dialect.time_format in ("unix_s", "unix_ms"):
-        seconds: NDArray[np.float64] = pd.to_numeric(text, errors="coerce").to_numpy(dtype=np.float64)
+        numbers: NDArray[np.float64] = pd.to_numeric(text, errors="coerce").to_numpy(dtype=np.float64)
         unit: Literal["s", "ms"] = "s" if dialect.time_format == "unix_s" else "ms"
-        times = pd.DatetimeIndex(pd.to_datetime(seconds, unit=unit, utc=True, errors="coerce"))
+        seconds = numbers if unit == "s" else numbers / 1000.0
+        inside = (seconds >= EARLIEST_UNIX_S) & (seconds < LATEST_UNIX_S)  # NaN and inf outside: no overflow
+        times = pd.DatetimeIndex(pd.to_datetime(np.where(inside, numbers, np.nan), unit=unit, utc=True))
     else:
         times = pd.DatetimeIndex(pd.to_datetime(text, format=dialect.time_format, errors="coerce", utc=True))
-    wrong = np.asarray(times.isna())
+    wrong = ~times_in_window(times)
     if wrong.any():
         rows = np.flatnonzero(wrong)
         report.report(column, dialect.time_expected(), rows, text.to_numpy()[rows])
@@ -274,8 +289,8 @@ def read_csv_dialect(path: str | Path, dialect: CsvDialect, *, problems: list[AI
     :param problems: None (default) raises at the first problem; a list collects every problem instead and the
         bad rows are left out
     :return: the records, in file order (non-vessel rows of dialects with a ``vessel_column`` left out)
-    :raises AISFormatError: a missing column (line 1), a cell that is not a number, a time that does not parse, a
-        fractional or missing MMSI
+    :raises AISFormatError: a missing column (line 1), a cell that is not a number, a time that does not parse or
+        lies outside 2000-2100, a fractional or missing MMSI
     """
     path = Path(path)
     header = read_header(path, dialect.sep)

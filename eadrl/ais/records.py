@@ -32,6 +32,11 @@ column             dtype                   meaning
 ``line``           int64                   1-based line of that file (CSV: the header is line 1)
 ================== ======================= ===================================================================
 
+Every reader accepts times from :data:`EARLIEST_TIME` (2000-01-01) to :data:`LATEST_TIME` (2100-01-01) UTC only: AIS
+began in 2000 (ITU-R M.1371-1), and a time outside the window, or not finite (``inf``, ``1e30``), is a corrupt
+field — a problem of its line (:class:`~eadrl.ais.errors.AISFormatError`), never a record, whatever pandas could
+represent (datetime64[ns] spans 1677-2262 only).
+
 The reported position is the antenna's (the GNSS reference point), not the hull centre's; the four antenna
 distances (AIS types 5, 19 and 24 part B, the DMA columns A-D, any CSV column mapped to them) place it on the hull.
 :func:`antenna_offsets` turns them into the hull centre's offset from the antenna, which
@@ -46,6 +51,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 #: Column dtypes of the record table, in column order.
 RECORD_DTYPES: dict[str, str] = {
@@ -78,6 +84,15 @@ STATIC_COLUMNS: tuple[str, ...] = (
 #: The antenna distances, in ITU order (A bow, B stern, C port, D starboard).
 ANTENNA_COLUMNS: tuple[str, ...] = ("to_bow_m", "to_stern_m", "to_port_m", "to_starboard_m")
 
+#: The times every reader accepts: from EARLIEST_TIME (inclusive) to LATEST_TIME (exclusive), UTC.
+EARLIEST_TIME = pd.Timestamp("2000-01-01", tz="UTC")
+LATEST_TIME = pd.Timestamp("2100-01-01", tz="UTC")
+#: The same window in Unix seconds [s].
+EARLIEST_UNIX_S = EARLIEST_TIME.timestamp()
+LATEST_UNIX_S = LATEST_TIME.timestamp()
+#: The window in words, for error messages.
+TIME_WINDOW = "from 2000-01-01 to 2100-01-01 UTC"
+
 # "Not available" codes (ITU-R M.1371-5, message 1 / 5 field tables; project reference §12.2, §12.6).
 SOG_NOT_AVAILABLE_KN = 102.3
 COG_NOT_AVAILABLE_DEG = 360.0
@@ -86,6 +101,16 @@ LAT_NOT_AVAILABLE_DEG = 91.0
 LON_NOT_AVAILABLE_DEG = 181.0
 NAV_STATUS_NOT_DEFINED = 15
 SHIP_TYPE_NOT_AVAILABLE = 0
+
+
+def unix_in_window(seconds: float) -> bool:
+    """Whether a Unix time [s] lies in the accepted window (False for NaN and infinities)."""
+    return EARLIEST_UNIX_S <= seconds < LATEST_UNIX_S
+
+
+def times_in_window(times: pd.DatetimeIndex) -> NDArray[np.bool_]:
+    """Whether each time lies in the accepted window (False for NaT); any datetime unit."""
+    return np.asarray((times >= EARLIEST_TIME) & (times < LATEST_TIME), dtype=bool)
 
 
 def mask_sentinels(columns: dict[str, np.ndarray]) -> None:

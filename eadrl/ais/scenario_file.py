@@ -10,9 +10,13 @@ expected; problems in the AIS data name the AIS file and its line instead.
     description: free text              # optional
     ais:
       path: singapore_ebg.nmea          # required
-      format: nmea                      # nmea | marinecadastre | dma | csv | auto (by header / first line)
+      format: nmea                      # nmea | marinecadastre | dma | csv | auto (by content: CSV header / NMEA lines)
       # format csv only: columns (schema field -> column), sep, time_format, speed_scale (see eadrl.ais.csv_formats)
       on_error: raise                   # raise | skip (skip drops broken lines and warns with the count)
+      times: line                       # NMEA only: line (every message timed by its lines) | base_station | rate
+      # times base_station: messages without a time take it from the file's type 4 base-station UTC reports;
+      # times rate: line k is assumed received at rate_start + (k - 1) / rate_hz (keys rate_start, rate_hz);
+      # both warn (see eadrl.ais.nmea)
     time_window:                        # required, ISO 8601 (a time without zone is UTC)
       start: 2022-03-02T01:30:00Z
       end: 2022-03-02T02:00:00Z
@@ -46,6 +50,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import re
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -63,12 +68,15 @@ from shapely.geometry import LineString
 from eadrl.ais.cleaning import CleaningConfig, ResampledTrack, clean_positions, resample_segment
 from eadrl.ais.csv_formats import DIALECTS, CsvDialect, read_csv_mapped, read_dma, read_header, read_marinecadastre
 from eadrl.ais.errors import AISFormatError
-from eadrl.ais.nmea import read_nmea
+from eadrl.ais.nmea import TIME_SOURCES, TimeSource, open_nmea, read_nmea
 from eadrl.ais.projection import LocalFrame
-from eadrl.ais.records import antenna_offsets, vessel_static
+from eadrl.ais.records import TIME_WINDOW, antenna_offsets, unix_in_window, vessel_static
 from eadrl.envs.maritime.scenario import RecordedTrack, Role, Scenario, VesselSpec
 
 AIS_FORMATS: tuple[str, ...] = ("auto", "nmea", "marinecadastre", "dma", "csv")
+#: ``format: auto`` looks for NMEA sentences in this many non-blank lines at the start of a file.
+SNIFF_LINES = 100
+_NMEA_SENTENCE = re.compile(rb"[!$][A-Z]{2}VD[MO],|\$PGHP,")
 FILE_ROLES: tuple[Role, ...] = ("controlled", "replayed")
 #: default episode length as a multiple of the window (time to finish after a give-way manoeuvre)
 DEFAULT_DURATION_FACTOR = 1.2
@@ -79,7 +87,8 @@ _TOP_KEYS = (
     "name", "description", "ais", "time_window", "origin", "crs", "resample_step_s", "simplify_tolerance_m",
     "duration_s", "cleaning", "ego", "vessels",
 )  # fmt: skip
-_AIS_KEYS = ("path", "format", "on_error", "columns", "sep", "time_format", "speed_scale")
+_AIS_KEYS = ("path", "format", "on_error", "columns", "sep", "time_format", "speed_scale", "times", "rate_start", "rate_hz")
+_NMEA_KEYS = ("times", "rate_start", "rate_hz")
 _VESSEL_KEYS = ("name", "mmsi", "role", "length_m", "beam_m")
 
 
@@ -163,6 +172,7 @@ class AISSource:
     format: str
     on_error: Literal["raise", "skip"]
     csv_options: Mapping[str, Any]
+    nmea_options: Mapping[str, Any]
 
 
 @dataclass(frozen=True)
@@ -240,7 +250,29 @@ def _ais_source(keys: _Keys, data: Mapping[str, Any]) -> AISSource:
             CsvDialect("ais.columns", columns, **{k: v for k, v in csv_options.items() if k != "columns"})
         except (TypeError, ValueError) as error:
             raise keys.error("ais.columns", "a valid column mapping", str(error)) from error
-    return AISSource(path, ais_format, "skip" if on_error == "skip" else "raise", csv_options)
+    nmea_options = _nmea_options(keys, ais, path, ais_format)
+    return AISSource(path, ais_format, "skip" if on_error == "skip" else "raise", csv_options, nmea_options)
+
+
+def _nmea_options(keys: _Keys, ais: Mapping[str, Any], path: Path, ais_format: str) -> dict[str, Any]:
+    """``times``, ``rate_start``, ``rate_hz`` of an NMEA source, validated."""
+    given = [k for k in _NMEA_KEYS if k in ais]
+    if not given:
+        return {}
+    resolved = detect_format(path) if ais_format == "auto" else ais_format
+    if resolved != "nmea":
+        raise keys.error(f"ais.{given[0]}", "no times options unless the AIS file is NMEA", f"a {resolved} file")
+    times = keys.text(ais.get("times", "line"), "ais.times", TIME_SOURCES)
+    rate_keys = [k for k in ("rate_start", "rate_hz") if k in ais]
+    if times != "rate":
+        if rate_keys:
+            raise keys.error(f"ais.{rate_keys[0]}", "no rate_start / rate_hz unless ais.times is 'rate'", times)
+        return {"times": times}
+    start = keys.time(keys.require(ais, "rate_start", "ais"), "ais.rate_start")
+    if not unix_in_window(start.timestamp()):
+        raise keys.error("ais.rate_start", f"a time {TIME_WINDOW}", start.isoformat())
+    rate_hz = keys.number(keys.require(ais, "rate_hz", "ais"), "ais.rate_hz", positive=True)
+    return {"times": times, "rate_start": start, "rate_hz": rate_hz}
 
 
 def _origin_and_crs(keys: _Keys, data: Mapping[str, Any]) -> tuple[tuple[float, float] | None, str | None]:
@@ -347,44 +379,64 @@ def read_scenario_file(path: str | Path) -> ScenarioFile:
     )
 
 
+def _first_lines(path: Path) -> list[bytes]:
+    """The first :data:`SNIFF_LINES` non-blank lines of a file (``.gz`` decompressed), stripped."""
+    lines: list[bytes] = []
+    with open_nmea(path) as handle:
+        for raw in handle:
+            if raw.strip():
+                lines.append(raw.strip())
+            if len(lines) == SNIFF_LINES:
+                break
+    return lines
+
+
 def detect_format(path: str | Path) -> str:
-    """The AIS format of a file from its first non-empty line: ``nmea``, ``marinecadastre`` or ``dma``.
+    """The AIS format of a file from its content, whatever its name: ``marinecadastre`` or ``dma`` by the CSV header
+    (the first non-blank line), else ``nmea`` if one of the first :data:`SNIFF_LINES` non-blank lines holds an AIS
+    sentence (``!AIVDM``, any talker, ``VDO`` too) or a Gatehouse ``$PGHP`` wrapper — ``#`` comments may come first.
 
     :raises AISFormatError: none of the known layouts
     """
     path = Path(path)
-    if path.suffix in (".nmea", ".ais", ".nm4"):
-        return "nmea"
-    with path.open("rb") as handle:
-        first = b""
-        for raw in handle:
-            first = raw.strip()
-            if first:
-                break
-    if b"!AIVD" in first or first[:1] == b"\\":
-        return "nmea"
-    header = read_header(path)
+    try:
+        header = read_header(path)
+    except AISFormatError:  # not CSV (or empty): maybe NMEA
+        header = []
     if "BaseDateTime" in header or "base_date_time" in header:
         return "marinecadastre"
     if all(column in header for column in DIALECTS["dma"].required_columns()):
         return "dma"
+    lines = _first_lines(path)
+    if any(_NMEA_SENTENCE.search(line) for line in lines):
+        return "nmea"
     raise AISFormatError(
         path,
         "format",
-        "NMEA sentences, or a MarineCadastre or DMA CSV header (else set ais.format: csv with ais.columns)",
+        "NMEA AIS sentences, or a MarineCadastre or DMA CSV header (else set ais.format: csv with ais.columns)",
         line=1,
-        got=first[:120].decode("ascii", "replace"),
+        got=lines[0][:120].decode("ascii", "replace") if lines else "an empty file",
     )
 
 
 def read_ais(
-    path: str | Path, format: str = "auto", *, problems: list[AISFormatError] | None = None, **csv_options: Any
+    path: str | Path,
+    format: str = "auto",
+    *,
+    problems: list[AISFormatError] | None = None,
+    times: TimeSource = "line",
+    rate_start: str | datetime.datetime | None = None,
+    rate_hz: float | None = None,
+    **csv_options: Any,
 ) -> pd.DataFrame:
     """Read an AIS file of any supported format into the record table (:mod:`eadrl.ais.records`).
 
     :param path: the file
     :param format: one of :data:`AIS_FORMATS`
     :param problems: None raises at the first problem; a list collects them (bad lines left out)
+    :param times: NMEA only: where the times of messages without one come from (:func:`~eadrl.ais.nmea.read_nmea`)
+    :param rate_start: NMEA with ``times="rate"``: the time of line 1
+    :param rate_hz: NMEA with ``times="rate"``: lines per second [Hz]
     :param csv_options: for ``format="csv"``: ``columns`` and optionally ``sep``, ``time_format``, ``speed_scale``
         (:func:`~eadrl.ais.csv_formats.read_csv_mapped`)
     :return: the records
@@ -394,7 +446,9 @@ def read_ais(
     if format == "auto":
         format = detect_format(path)
     if format == "nmea":
-        return read_nmea(path, problems=problems)
+        return read_nmea(path, problems=problems, times=times, rate_start=rate_start, rate_hz=rate_hz)
+    if times != "line" or rate_start is not None or rate_hz is not None:
+        raise ValueError(f"read_ais times, rate_start, rate_hz: NMEA files only, got a {format} file ({path})")
     if format == "marinecadastre":
         return read_marinecadastre(path, problems=problems)
     if format == "dma":
@@ -537,7 +591,7 @@ def load_replay(path: str | Path) -> Replay:
     spec = read_scenario_file(path)
     source = spec.ais
     problems: list[AISFormatError] | None = [] if source.on_error == "skip" else None
-    records = read_ais(source.path, source.format, problems=problems, **source.csv_options)
+    records = read_ais(source.path, source.format, problems=problems, **source.nmea_options, **source.csv_options)
     if problems:
         warnings.warn(
             f"{source.path}: {len(problems)} broken line(s) left out (ais.on_error: skip); first: {problems[0]}", stacklevel=2

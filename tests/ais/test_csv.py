@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -82,11 +83,34 @@ def test_unix_time_and_custom_separator(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("name", "expected"),
     [("fixture.nmea", "nmea"), ("marinecadastre.csv", "marinecadastre"), ("marinecadastre_2024.csv", "marinecadastre"),
-     ("dma.csv", "dma")],
+     ("dma.csv", "dma"), ("gatehouse.nmea", "nmea")],
 )  # fmt: skip
 def test_format_detection(fixture_files: dict[str, Path], name: str, expected: str) -> None:
     assert detect_format(fixture_files[name]) == expected
     assert len(read_ais(fixture_files[name])) > 0
+
+
+@pytest.mark.parametrize(
+    ("name", "renamed", "expected"),
+    [("fixture.nmea", "log.txt", "nmea"), ("fixture.nmea", "feed.csv", "nmea"), ("marinecadastre.csv", "day.nmea",
+     "marinecadastre"), ("dma.csv", "dma.ais", "dma")],
+)  # fmt: skip
+def test_format_detection_reads_the_content_not_the_name(
+    tmp_path: Path, fixture_files: dict[str, Path], name: str, renamed: str, expected: str
+) -> None:
+    path = tmp_path / renamed
+    shutil.copy(fixture_files[name], path)  # fixture.nmea starts with a '#' comment line
+    assert detect_format(path) == expected
+    assert len(read_ais(path)) == len(read_ais(fixture_files[name]))
+
+
+def test_auto_format_of_a_receiver_log_with_base_station_times(fixture_files: dict[str, Path]) -> None:
+    path = fixture_files["receiver_log.txt"]  # a '#' comment first, a .txt name
+    assert detect_format(path) == "nmea"
+    with pytest.warns(UserWarning, match="base-station"):
+        assert len(read_ais(path, times="base_station")) == len(ALPHA_TRACK) + 1
+    with pytest.raises(ValueError, match="NMEA files only"):
+        read_ais(fixture_files["dma.csv"], times="base_station")
 
 
 def test_unknown_layout_is_an_error(fixture_files: dict[str, Path]) -> None:
@@ -135,3 +159,51 @@ def test_dialect_validation() -> None:
         CsvDialect("x", {"mmsi": "a", "time": "b", "lat": "c", "lon": "d", "speed": "e"})
     with pytest.raises(ValueError, match="speed_scale"):
         CsvDialect("x", {"mmsi": "a", "time": "b", "lat": "c", "lon": "d"}, speed_scale=0.0)
+
+
+TIME_CASES = [
+    # (fixture, column index of the time, the bad cell in data row 2 = file line 3)
+    ("marinecadastre.csv", 1, "-1"),
+    ("marinecadastre.csv", 1, "2263-01-01T00:00:00"),
+    ("marinecadastre.csv", 1, "1677-09-21T00:00:00"),
+    ("marinecadastre.csv", 1, "1999-12-31T23:59:59"),
+    ("marinecadastre.csv", 1, "inf"),
+    ("marinecadastre_2024.csv", 1, "2263-01-01 00:00:00"),
+    ("dma.csv", 0, "01/01/2263 00:00:00"),
+    ("marinetraffic.csv", 5, "2263-01-01 00:00:00"),
+]
+UNIX_CASES = [("unix_s", "inf"), ("unix_s", "1e30"), ("unix_s", "-1"), ("unix_s", "2764800"), ("unix_ms", "1e20")]
+
+
+@pytest.mark.parametrize(("name", "column", "cell"), TIME_CASES)
+def test_times_outside_the_window_in_every_csv_reader(
+    tmp_path: Path, fixture_files: dict[str, Path], name: str, column: int, cell: str
+) -> None:
+    lines = fixture_files[name].read_text().splitlines()
+    sep = ";" if name == "marinetraffic.csv" else ","
+    cells = lines[2].split(sep)
+    cells[column] = cell
+    lines[2] = sep.join(cells)
+    path = tmp_path / name
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(AISFormatError, match="from 2000-01-01 to 2100-01-01 UTC") as caught:
+        _read(name, path)
+    assert (caught.value.file, caught.value.line, caught.value.got) == (str(path), 3, cell)
+
+
+@pytest.mark.parametrize(("time_format", "cell"), UNIX_CASES)
+def test_unix_times_outside_the_window(tmp_path: Path, time_format: str, cell: str) -> None:
+    path = tmp_path / "unix.csv"
+    good = START_UNIX * (1000 if time_format == "unix_ms" else 1)
+    path.write_text(f"id,t,y,x\n{ALPHA['mmsi']},{good},1.25,103.9\n{ALPHA['mmsi']},{cell},1.26,103.9\n")
+    columns = {"mmsi": "id", "time": "t", "lat": "y", "lon": "x"}
+    with pytest.raises(AISFormatError, match="from 2000-01-01 to 2100-01-01 UTC") as caught:
+        read_csv_mapped(path, columns, time_format=time_format)
+    assert (caught.value.line, caught.value.field, caught.value.got) == (3, "t", cell)
+
+
+def test_bad_times_collected_and_left_out(fixture_files: dict[str, Path]) -> None:
+    problems: list[AISFormatError] = []
+    table = read_marinecadastre(fixture_files["bad_times.csv"], problems=problems)
+    assert [(p.line, p.got) for p in problems] == [(3, "-1"), (4, "2263-01-01T00:00:00"), (5, "1999-12-31T23:59:59")]
+    assert table["line"].tolist() == [2, 6, 7] and table["time"].notna().all()

@@ -187,3 +187,116 @@ def test_problems_list_collects_every_broken_line(tmp_path: Path, fixture_files:
     table = read_nmea(path, problems=problems)
     assert [(p.line, p.field) for p in problems] == [(4, "checksum"), (6, "sentence")]
     assert len(table) == len(read_nmea(fixture_files["fixture.nmea"])) - 2
+
+
+def _seconds(table: pd.DataFrame) -> list[float]:
+    return ((pd.DatetimeIndex(table["time"]) - START) / pd.Timedelta(seconds=1)).tolist()
+
+
+def test_gatehouse_wrappers_time_the_sentences_they_wrap(fixture_files: dict[str, Path]) -> None:
+    table = read_nmea(fixture_files["gatehouse.nmea"])
+    reports = table[table["msg_type"] == 1]
+    assert _seconds(reports) == [float(r[0]) for r in ALPHA_TRACK]  # a GPS line between one wrapper and its sentence
+    static = table[table["msg_type"] == 5]
+    assert _seconds(static) == [0.25] and static["name"].tolist() == [ALPHA["name"]]  # milliseconds of the wrapper
+
+
+def test_a_line_time_wins_over_a_wrapper_and_a_wrapper_times_one_sentence(tmp_path: Path) -> None:
+    first, second = (fx.alpha_report(*report) for report in ALPHA_TRACK[:2])
+    path = tmp_path / "wrapped.nmea"
+    path.write_text(f"{fx.gatehouse(START_UNIX, first)}\n{fx.tag_block(START_UNIX + 7)}{first}\n{second}\n")
+    problems: list[AISFormatError] = []
+    table = read_nmea(path, problems=problems)
+    assert _seconds(table) == [7.0]
+    assert [(p.line, p.field) for p in problems] == [(3, "time")]  # the wrapper was used up by line 2
+
+
+@pytest.mark.parametrize(
+    ("wrapper", "got"),
+    [("$PGHP,1,2022,13,2,1,30,0,0,563,1,,1,72*1E", "2022,13,2"), ("$PGHP,1,2022,3,2,1,30,0,0,563,1,,1,72*00", "*00")],
+    ids=["month 13", "bad checksum"],
+)
+def test_broken_gatehouse_wrapper(tmp_path: Path, wrapper: str, got: str) -> None:
+    path = tmp_path / "broken_wrapper.nmea"
+    path.write_text(f"# header\n{wrapper}\n{fx.alpha_report(*ALPHA_TRACK[0])}\n")
+    problems: list[AISFormatError] = []
+    assert read_nmea(path, problems=problems).empty
+    assert [(p.line, p.field) for p in problems] == [(2, "Gatehouse wrapper"), (3, "time")]
+    assert got in str(problems[0].got) and "$PGHP,1,<year>" in str(problems[0])
+
+
+def test_uptime_counter_in_a_tag_block_is_not_a_1970_date(fixture_files: dict[str, Path]) -> None:
+    path = fixture_files["receiver_log.txt"]
+    with pytest.raises(AISFormatError, match="uptime counter") as caught:
+        read_nmea(path)
+    assert (caught.value.file, caught.value.line, caught.value.field) == (str(path), 2, "time")
+    assert caught.value.got == f"c:{fx.UPTIME_AT_START},s:RX*9"
+
+
+def test_times_from_base_station_reports(fixture_files: dict[str, Path]) -> None:
+    with pytest.warns(UserWarning, match=r"7 message\(s\) without a time of their own timed from 2 base-station"):
+        table = read_nmea(fixture_files["receiver_log.txt"], times="base_station")
+    reports = table[table["msg_type"] == 1]
+    # Before the first type 4 report, after it, on a line without a tag block, after an unusable report (n/a fields).
+    assert _seconds(reports) == [float(r[0]) for r in ALPHA_TRACK]
+    np.testing.assert_allclose(reports["lat"], [r[1] for r in ALPHA_TRACK], atol=LATLON_TOL_DEG)
+    static = table[table["msg_type"] == 5]
+    assert _seconds(static) == [float(fx.BASE_STATION_SECONDS[-1])]  # no UTC second of its own: the report's time
+    assert fx.BASE_STATION_MMSI not in set(table["mmsi"])  # the clock is no vessel
+
+
+def test_base_station_times_across_the_minute(tmp_path: Path) -> None:
+    base = fx.base_station_report(55)  # 01:30:55
+    late, early = (fx.alpha_report(second, 1.26, 103.95, 10.0, 0.0, 0) for second in (62, 58))  # UTC seconds 2, 58
+    path = tmp_path / "minute.nmea"
+    path.write_text(f"{base}\n{late}\n{early}\n")
+    with pytest.warns(UserWarning, match="base-station"):
+        table = read_nmea(path, times="base_station")
+    assert _seconds(table) == [62.0, 58.0]
+
+
+def test_base_station_times_without_reports_are_problems(fixture_files: dict[str, Path]) -> None:
+    problems: list[AISFormatError] = []
+    table = read_nmea(fixture_files["no_time.nmea"], times="base_station", problems=problems)
+    assert [(p.line, p.field) for p in problems] == [(4, "time")]
+    assert "no usable base-station (type 4) report" in str(problems[0])
+    assert 4 not in set(table["line"]) and len(table) == len(read_nmea(fixture_files["fixture.nmea"])) - 1
+
+
+def test_assumed_receive_times_at_a_rate(fixture_files: dict[str, Path]) -> None:
+    with pytest.warns(UserWarning, match=r"7 message\(s\) .* assumed receive times"):
+        table = read_nmea(fixture_files["receiver_log.txt"], times="rate", rate_start="2022-03-02T01:30:00", rate_hz=0.5)
+    assert _seconds(table) == [2.0 * (line - 1) for line in table["line"]]
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        ({"times": "gps"}, "times: expected one of"),
+        ({"times": "rate", "rate_start": "2022-03-02T01:30:00Z"}, "rate_hz"),
+        ({"times": "rate", "rate_start": "2022-03-02T01:30:00Z", "rate_hz": 0.0}, "rate_hz"),
+        ({"times": "rate", "rate_start": "1970-01-01T00:00:00Z", "rate_hz": 1.0}, "from 2000-01-01"),
+        ({"times": "rate", "rate_start": "noon", "rate_hz": 1.0}, "ISO 8601"),
+        ({"times": "line", "rate_hz": 1.0}, "times='rate' only"),
+    ],
+)
+def test_time_options_are_checked(fixture_files: dict[str, Path], options: dict[str, Any], words: str) -> None:
+    with pytest.raises(ValueError, match=words):
+        read_nmea(fixture_files["fixture.nmea"], **options)
+
+
+def test_times_outside_the_window_or_not_finite_are_problems_of_their_lines(fixture_files: dict[str, Path]) -> None:
+    path = fixture_files["bad_times.nmea"]
+    with pytest.raises(AISFormatError, match="expected a time from 2000-01-01 to 2100-01-01 UTC") as caught:
+        read_nmea(path)
+    assert (caught.value.file, caught.value.line, caught.value.field) == (str(path), 4, "time")
+    problems: list[AISFormatError] = []
+    table = read_nmea(path, problems=problems)
+    assert [p.line for p in problems] == list(fx.BAD_NMEA_TIMES) and {p.field for p in problems} == {"time"}
+    assert [p.got for p in problems][:-1] == [
+        f"c:{fx.UNIX_2263},s:FIXTURE*7B", "c:inf,s:FIXTURE*1C", "c:1e20,s:FIXTURE*2B", "inf", "1e30",
+        f"c:{fx.UPTIME_AT_START + 50},s:FIXTURE*47", "2263-01-01T00:00:00",
+    ]  # fmt: skip
+    assert "uptime counter" in str(problems[5]) and problems[7].got is None  # line 11: no time, its wrapper out of range
+    assert table["time"].notna().all() and set(table["line"]).isdisjoint(fx.BAD_NMEA_TIMES)
+    assert len(table) == len(read_nmea(fixture_files["fixture.nmea"])) - len(fx.BAD_NMEA_TIMES) + 1  # line 10: a wrapper

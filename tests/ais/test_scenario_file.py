@@ -131,6 +131,39 @@ GALLERY = [
     ("bad cleaning", "crs: EPSG:32648", "crs: EPSG:32648\ncleaning: {{max_gap_s: -5}}", "cleaning", 11, "max_gap_s"),
     ("unknown ego", "crs: EPSG:32648", "crs: EPSG:32648\nego: delta", "ego", 11, "one of ['alpha', 'bravo', 'charlie']"),
     ("CSV options on NMEA", "format: {format}", "format: {format}\n  sep: ';'", "ais.sep", 6, "no CSV options"),
+    ("unknown times", "format: {format}", "format: {format}\n  times: gps", "ais.times", 6, "one of ['line', 'base_station'"),
+    (
+        "rate without times rate",
+        "format: {format}",
+        "format: {format}\n  rate_hz: 2",
+        "ais.rate_hz",
+        6,
+        "unless ais.times is 'rate'",
+    ),
+    (
+        "rate without a start",
+        "format: {format}",
+        "format: {format}\n  times: rate\n  rate_hz: 2",
+        "ais.rate_start",
+        3,
+        "required",
+    ),
+    (
+        "rate start before 2000",
+        "format: {format}",
+        "format: {format}\n  times: rate\n  rate_start: 1970-02-02T00:00:00Z\n  rate_hz: 2",
+        "ais.rate_start",
+        7,
+        "a time from 2000-01-01",
+    ),
+    (
+        "zero rate",
+        "format: {format}",
+        "format: {format}\n  times: rate\n  rate_start: 2022-03-02T01:30:00Z\n  rate_hz: 0",
+        "ais.rate_hz",
+        8,
+        "a number > 0",
+    ),
 ]
 
 
@@ -142,6 +175,44 @@ def test_broken_scenario_files(
     error = _error(tmp_path, fixture_files, GOOD.replace(old, new))
     assert (error.file, error.field, error.line) == (str(tmp_path / "scene.yaml"), field, line)
     assert words in str(error) and "expected" in str(error)
+
+
+def _alpha_only(ais_lines: str) -> str:
+    """GOOD with ALPHA only and these lines in place of ``format: {format}``."""
+    text = GOOD.replace("format: {format}", ais_lines)
+    return text[: text.index("  - name: bravo")]
+
+
+def test_receiver_log_timed_by_its_base_station(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    path = write_scenario(tmp_path, fixture_files, _alpha_only("format: auto\n  times: base_station"), ais="receiver_log.txt")
+    with pytest.warns(UserWarning, match="base-station"):
+        replay = load_replay(path)
+    assert replay.tracks["alpha"].time_s[-1] == pytest.approx(50.0) and replay.info["alpha"].length_m == 180.0
+    path.write_text(path.read_text().replace("times: base_station", "times: line"))
+    with pytest.raises(AISFormatError, match=r"receiver_log\.txt:2: time: .*uptime counter"):
+        load_replay(path)
+
+
+def test_receiver_log_at_an_assumed_rate(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    text = _alpha_only("format: nmea\n  times: rate\n  rate_start: 2022-03-02T01:30:00Z\n  rate_hz: 0.5")
+    with pytest.warns(UserWarning, match="assumed receive times"):
+        replay = load_replay(write_scenario(tmp_path, fixture_files, text, ais="receiver_log.txt"))
+    assert replay.tracks["alpha"].time_s[-1] == pytest.approx(20.0)  # line 12 at 22 s: the 5 s grid ends at 20 s
+
+
+def test_times_options_on_a_csv_file(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    error = _error(tmp_path, fixture_files, _alpha_only("format: auto\n  times: base_station"), ais="marinecadastre.csv")
+    assert (error.field, error.line) == ("ais.times", 6) and "unless the AIS file is NMEA" in str(error)
+
+
+def test_bad_csv_times_skipped_with_a_warning(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    path = write_scenario(tmp_path, fixture_files, _alpha_only("format: auto"), ais="bad_times.csv")
+    with pytest.raises(AISFormatError, match=r"bad_times\.csv:3: BaseDateTime: expected .* from 2000-01-01"):
+        load_replay(path)
+    path.write_text(path.read_text().replace("format: auto", "format: auto\n  on_error: skip"))
+    with pytest.warns(UserWarning, match=r"3 broken line\(s\) left out"):
+        replay = load_replay(path)
+    assert replay.tracks["alpha"].time_s[0] == 0.0 and replay.tracks["alpha"].time_s[-1] == pytest.approx(50.0)
 
 
 def test_bad_column_mapping(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
