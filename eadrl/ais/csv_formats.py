@@ -22,15 +22,22 @@ Compressed files (``.zip``, ``.gz``, ``.bz2``, ``.xz``; ``.zst`` with the ``zsta
 through pandas' compression inference. A file line is reported for every problem: data row ``i`` (0-based) is
 line ``i + 2``, the header being line 1 (files without blank lines or quoted line breaks).
 
-Times must parse and lie in the window of :mod:`eadrl.ais.records` (2000-01-01 to 2100-01-01 UTC); any other is a
-problem of its line.
+Checked on every row (a problem names the file, line and column): numbers parse; the MMSI is an integer of at most
+9 digits (1 to 999 999 999: leading zeros are part of the code, e.g. base station ``002190047``; the cleaning keeps
+vessels' 9-digit MMSIs only); a numeric navigational status is 0-15; the time parses and lies in the window of
+:mod:`eadrl.ais.records` (2000-01-01 to 2100-01-01 UTC). A file pandas cannot parse at all (an unclosed quote
+swallows the rest of the file; bytes that are not UTF-8) raises :class:`~eadrl.ais.errors.AISFormatError` with the
+line, even when problems are collected.
 """
 
 from __future__ import annotations
 
+import bz2
+import gzip
+import lzma
 import re
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -58,6 +65,14 @@ CSV_FIELDS: tuple[str, ...] = (
 REQUIRED_FIELDS: tuple[str, ...] = ("mmsi", "time", "lat", "lon")
 #: Time formats besides strftime patterns: ISO 8601 (naive = UTC), Unix seconds, Unix milliseconds.
 SPECIAL_TIME_FORMATS: tuple[str, ...] = ("ISO8601", "unix_s", "unix_ms")
+#: The largest MMSI (9 digits).
+MAX_MMSI = 999_999_999
+#: Navigational status codes 0-15 (ITU-R M.1371; 15 = not defined).
+MAX_NAV_STATUS = 15
+# pandas' message of an unclosed quote; its "row" counts file lines from 0. (With ``usecols``, as here, pandas
+# tolerates lines with extra fields; its other parser errors name no line.)
+_UNCLOSED_QUOTE = re.compile(r"EOF inside string starting at row (\d+)")
+_OPENERS: dict[str, Callable[..., Any]] = {".gz": gzip.open, ".bz2": bz2.open, ".xz": lzma.open}
 
 # DMA navigational status texts (ITU-R M.1371 codes); compared lower-case with non-letters removed. Spelling
 # variants of real exports are included; "Unknown value" / "Undefined" mean "not available".
@@ -205,11 +220,53 @@ class _Problems:
                 raise error
             self.problems.append(error)
 
+    def flag(self, table: pd.DataFrame, column: str, expected: str, wrong: np.ndarray, bad: np.ndarray) -> None:
+        """Report the rows ``wrong`` and not yet ``bad`` (their cells as read), and mark them bad."""
+        wrong = wrong & ~bad
+        if wrong.any():
+            rows = np.flatnonzero(wrong)
+            self.report(column, expected, rows, table[column].to_numpy()[rows])
+            bad |= wrong
+
+
+def _integers(values: NDArray[np.float64], low: int, high: int) -> NDArray[np.bool_]:
+    """Whether each value is a whole number from ``low`` to ``high`` (False for NaN)."""
+    return (values == np.round(values)) & (values >= low) & (values <= high)
+
+
+def _undecodable_line(path: Path) -> int | None:
+    """The 1-based line of the first bytes that are not UTF-8 (None for ``.zip`` / ``.zst`` files)."""
+    if path.suffix in (".zip", ".zst"):
+        return None
+    opener = _OPENERS.get(path.suffix, Path.open)
+    with opener(path, "rb") as handle:
+        for number, raw in enumerate(handle, start=1):
+            try:
+                raw.decode("utf-8")
+            except UnicodeDecodeError:
+                return number
+    return None
+
+
+def _read_csv(path: Path, **kwargs: Any) -> pd.DataFrame:
+    """``pandas.read_csv`` with its parser errors raised as :class:`AISFormatError` naming the file line."""
+    try:
+        return pd.read_csv(path, **kwargs)
+    except pd.errors.ParserError as error:
+        got = str(error).removeprefix("Error tokenizing data. C error: ").strip()
+        found = _UNCLOSED_QUOTE.search(got)
+        line = None if found is None else int(found.group(1)) + 1
+        if found is not None:
+            got = "a quote never closed (the file ends inside the field)"
+        raise AISFormatError(path, "CSV", "well-formed CSV, every quote closed on its line", line=line, got=got) from error
+    except UnicodeDecodeError as error:
+        raise AISFormatError(path, "encoding", "UTF-8 text", line=_undecodable_line(path), got=str(error)) from error
+
 
 def read_header(path: str | Path, sep: str = ",") -> list[str]:
     """The column names of a CSV file (stripped of surrounding spaces)."""
     try:
-        header = pd.read_csv(path, sep=sep, nrows=0, skipinitialspace=True)
+        header = _read_csv(Path(path), sep=sep, nrows=0, skipinitialspace=True)
     except pd.errors.EmptyDataError as error:
         raise AISFormatError(path, "header", "a CSV header line", line=1, got="an empty file") from error
     return [str(c).strip() for c in header.columns]
@@ -221,9 +278,11 @@ def _read_columns(path: Path, dialect: CsvDialect, usecols: list[str]) -> pd.Dat
     numeric_columns = {dialect.columns[f] for f in dialect._numeric}
     try:
         dtypes = {c: ("float64" if c in numeric_columns else "object") for c in usecols}
-        return pd.read_csv(path, dtype=dtypes, **kwargs)
-    except ValueError:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, **kwargs)
+        return _read_csv(path, dtype=dtypes, **kwargs)
+    except AISFormatError:
+        raise
+    except ValueError:  # a numeric column with text in it: read as text, cells checked by _numbers
+        return _read_csv(path, dtype=str, keep_default_na=False, **kwargs)
 
 
 def _numbers(table: pd.DataFrame, column: str, field: str, report: _Problems, bad: np.ndarray) -> np.ndarray:
@@ -290,7 +349,8 @@ def read_csv_dialect(path: str | Path, dialect: CsvDialect, *, problems: list[AI
         bad rows are left out
     :return: the records, in file order (non-vessel rows of dialects with a ``vessel_column`` left out)
     :raises AISFormatError: a missing column (line 1), a cell that is not a number, a time that does not parse or
-        lies outside 2000-2100, a fractional or missing MMSI
+        lies outside 2000-2100, a missing MMSI or one that is not an integer of at most 9 digits, a navigational
+        status outside 0-15, a file pandas cannot parse (raised even when problems are collected)
     """
     path = Path(path)
     header = read_header(path, dialect.sep)
@@ -314,11 +374,13 @@ def read_csv_dialect(path: str | Path, dialect: CsvDialect, *, problems: list[AI
     for name in (f for f in dialect._numeric if f in wanted):
         columns[name] = _numbers(table, wanted[name], name, report, bad)
     mmsi = columns.pop("mmsi")
-    fractional = ~bad & ~(np.isfinite(mmsi) & (mmsi == np.round(mmsi)) & (mmsi > 0))
-    if fractional.any():
-        rows = np.flatnonzero(fractional)
-        report.report(wanted["mmsi"], "a positive integer MMSI", rows, table[wanted["mmsi"]].to_numpy()[rows])
-        bad |= fractional
+    report.flag(
+        table, wanted["mmsi"], "an integer MMSI of at most 9 digits (1 to 999999999)", ~_integers(mmsi, 1, MAX_MMSI), bad
+    )
+    if "nav_status" in columns:  # a numeric status (text codes are read below)
+        status = columns["nav_status"]
+        wrong = ~np.isnan(status) & ~_integers(status, 0, MAX_NAV_STATUS)
+        report.flag(table, wanted["nav_status"], "a navigational status 0-15 (ITU-R M.1371) or blank", wrong, bad)
     times = _times(table, dialect, report, bad)
     for name, lookup in (("nav_status", _DMA_NAV_STATUS), ("ship_type", _DMA_SHIP_TYPE)):
         if name in dialect.text_codes and name in wanted:

@@ -104,6 +104,12 @@ def test_format_detection_reads_the_content_not_the_name(
     assert len(read_ais(path)) == len(read_ais(fixture_files[name]))
 
 
+def test_format_detection_of_nmea_that_pandas_cannot_parse(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    path = tmp_path / "quoted.log"
+    path.write_text('# receiver "RX 1, Changi\n' + fixture_files["fixture.nmea"].read_text())  # an unclosed quote
+    assert detect_format(path) == "nmea"
+
+
 def test_auto_format_of_a_receiver_log_with_base_station_times(fixture_files: dict[str, Path]) -> None:
     path = fixture_files["receiver_log.txt"]  # a '#' comment first, a .txt name
     assert detect_format(path) == "nmea"
@@ -147,7 +153,7 @@ def test_bad_rows_can_be_collected_and_left_out(fixture_files: dict[str, Path]) 
 def test_missing_or_fractional_mmsi(tmp_path: Path) -> None:
     path = tmp_path / "mmsi.csv"
     path.write_text("m,t,y,x\n563000101,2022-03-02T01:30:00,1.25,103.9\n,2022-03-02T01:30:10,1.25,103.9\n")
-    with pytest.raises(AISFormatError, match="positive integer MMSI") as caught:
+    with pytest.raises(AISFormatError, match="integer MMSI of at most 9 digits") as caught:
         read_csv_mapped(path, {"mmsi": "m", "time": "t", "lat": "y", "lon": "x"})
     assert caught.value.line == 3
 
@@ -207,3 +213,48 @@ def test_bad_times_collected_and_left_out(fixture_files: dict[str, Path]) -> Non
     table = read_marinecadastre(fixture_files["bad_times.csv"], problems=problems)
     assert [(p.line, p.got) for p in problems] == [(3, "-1"), (4, "2263-01-01T00:00:00"), (5, "1999-12-31T23:59:59")]
     assert table["line"].tolist() == [2, 6, 7] and table["time"].notna().all()
+
+
+def test_mmsi_and_navigational_status_are_checked(fixture_files: dict[str, Path]) -> None:
+    path = fixture_files["bad_codes.csv"]
+    with pytest.raises(AISFormatError, match=r"integer MMSI of at most 9 digits") as caught:
+        read_marinecadastre(path)
+    assert (caught.value.file, caught.value.line, caught.value.field, caught.value.got) == (str(path), 3, "MMSI", 1e20)
+    problems: list[AISFormatError] = []
+    table = read_marinecadastre(path, problems=problems)
+    assert [(p.line, p.field) for p in problems] == [(3, "MMSI"), (5, "MMSI"), (4, "Status")]
+    assert "navigational status 0-15" in str(problems[2]) and problems[2].got == 200
+    assert (table["mmsi"] == ALPHA["mmsi"]).all() and (table["nav_status"] == 0).all() and len(table) == 3
+
+
+def test_mmsi_with_leading_zeros_is_a_9_digit_code(tmp_path: Path) -> None:
+    path = tmp_path / "zeros.csv"
+    path.write_text("m,t,y,x\n002190047,2022-03-02T01:30:00,55.0,10.0\n")
+    assert read_csv_mapped(path, {"mmsi": "m", "time": "t", "lat": "y", "lon": "x"})["mmsi"].tolist() == [2190047]
+
+
+def test_unclosed_quote_names_its_line_even_when_collecting(fixture_files: dict[str, Path]) -> None:
+    path = fixture_files["unclosed_quote.csv"]
+    collected: list[AISFormatError] = []
+    for problems in (None, collected):
+        with pytest.raises(AISFormatError, match="quote never closed") as caught:
+            read_ais(path, problems=problems)
+        assert (caught.value.file, caught.value.line, caught.value.field) == (str(path), 4, "CSV")
+
+
+def test_unclosed_quote_in_the_header(tmp_path: Path) -> None:
+    path = tmp_path / "header.csv"
+    path.write_text('MMSI,"BaseDateTime,LAT,LON\n563000101,2022-03-02T01:30:00,1.25,103.9\n')
+    with pytest.raises(AISFormatError, match="quote never closed") as caught:
+        read_marinecadastre(path)
+    assert caught.value.line == 1
+
+
+def test_bytes_that_are_not_utf8_name_their_line(tmp_path: Path, fixture_files: dict[str, Path]) -> None:
+    lines = fixture_files["marinecadastre.csv"].read_text().splitlines()
+    lines[3] = lines[3].replace("FIXTURE ALPHA", "FIXTURE \xc6LPHA")
+    path = tmp_path / "latin1.csv"
+    path.write_bytes(("\n".join(lines) + "\n").encode("latin-1"))
+    with pytest.raises(AISFormatError, match="UTF-8") as caught:
+        read_marinecadastre(path)
+    assert (caught.value.line, caught.value.field) == (4, "encoding")
