@@ -77,6 +77,9 @@ _UPTIME_EXPECTED = (
     f"a date as the tag block's c: (a Unix time from 2000-01-01 = {EARLIEST_UNIX_S:.0f} s); a smaller c: is a receiver's "
     "uptime counter, not a date (times 'base_station' or 'rate' read such logs)"
 )
+_GATEHOUSE_EXPECTED = (
+    "a Gatehouse wrapper '$PGHP,1,<year>,<month>,<day>,<hour>,<minute>,<second>,<ms>,...*hh' with a valid date and checksum"
+)
 
 _Fragment = tuple[AISSentence, int, float]  # sentence, line number, time (NaN if the line had none)
 
@@ -289,8 +292,7 @@ class _Reader:
         except (InvalidNMEAMessageException, UnknownMessageException):
             wrapper = None
         if not isinstance(wrapper, GatehouseSentence) or not wrapper.is_valid:
-            expected = "a Gatehouse wrapper '$PGHP,1,<year>,<month>,<day>,<hour>,<minute>,<second>,<ms>,...*hh' (a valid date)"
-            self.problem("Gatehouse wrapper", expected, number, _text(body))
+            self.problem("Gatehouse wrapper", _GATEHOUSE_EXPECTED, number, _text(body))
             return
         time_s = wrapper.timestamp.replace(tzinfo=UTC).timestamp()
         if self.in_window(time_s, number, wrapper.timestamp.isoformat()):
