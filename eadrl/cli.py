@@ -19,6 +19,7 @@ fields ``eadrl config`` prints); ``train`` keeps a copy in the run folder (``env
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -41,6 +42,8 @@ BUNDLED_EBG_RETRAIN = (
     "models/SHA256SUMS, models/README.md)"
 )
 #: ``--trust-model`` of the commands that load a saved model (:func:`eadrl.algorithms.common.model_files.load_model`)
+#: the range of ``--vessels`` (sea-parallel, the demo)
+MIN_VESSELS, MAX_VESSELS = 2, 50
 TRUST_MODEL_HELP = (
     "unpickle the model file's Python objects as stable-baselines3 does: this runs code the file names, so only for a "
     "file you trust (default: rebuild them safely and refuse what cannot be)"
@@ -396,17 +399,53 @@ def _config(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
+def _bounded_int(text: str, low: int, high: int | None, expected: str) -> int:
+    """``text`` as an integer in ``low..high`` (``high`` None: no upper bound), else an argparse error."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+    if value < low or (high is not None and value > high):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text}")
     return value
 
 
+def _positive_int(text: str) -> int:
+    return _bounded_int(text, 1, None, "a positive integer")
+
+
 def _non_negative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text}")
+    return _bounded_int(text, 0, None, "an integer >= 0")
+
+
+def _vessel_count(text: str) -> int:
+    return _bounded_int(text, MIN_VESSELS, MAX_VESSELS, f"a number of vessels in {MIN_VESSELS}..{MAX_VESSELS}")
+
+
+def _training_seed(text: str) -> int:
+    from eadrl.evaluation.compare import TRAINING_SEED_LIMIT
+
+    high = TRAINING_SEED_LIMIT - 1
+    return _bounded_int(text, 0, high, f"a training seed in 0-{high} (larger ones belong to the evaluation suites)")
+
+
+def _out_folder(text: str) -> str:
+    """An output folder: absent (it is made) or a folder, with no file in its place or above it."""
+    path = Path(text)
+    for part in (path, *path.parents):
+        if part.exists() and not part.is_dir():
+            raise argparse.ArgumentTypeError(f"expected an output folder, got {text} ({part} is a file)")
+    return text
+
+
+def _noise_std(text: str) -> float:
+    """A Gaussian action noise std in [0, 1] (SB3 adds it to actions scaled to [-1, 1])."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 1.0:  # False for NaN
+        raise argparse.ArgumentTypeError(f"expected a finite std in [0, 1] (actions are scaled to [-1, 1]), got {text}")
     return value
 
 
@@ -421,31 +460,38 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eadrl", description=__doc__.split("\n\n")[0] if __doc__ else None)
     commands = parser.add_subparsers(dest="command", required=True)
     demo = commands.add_parser("demo", help="run a seeded five-vessel LOS demo and write pictures and traces")
-    demo.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
-    demo.add_argument("--seed", type=int, default=0, help="scenario seed (default: 0)")
-    demo.add_argument("--vessels", type=int, default=5, help="number of vessels, 2-50 (default: 5)")
+    demo.add_argument("--out", type=_out_folder, default="runs/demo", help="output folder (default: runs/demo)")
+    demo.add_argument("--seed", type=_non_negative_int, default=0, help="scenario seed (default: 0)")
+    demo.add_argument("--vessels", type=_vessel_count, default=5, help="number of vessels, 2-50 (default: 5)")
     demo.set_defaults(handler=_demo)
     train = commands.add_parser("train", help="train EADRL or a baseline and save the model in a run folder")
     train.add_argument("--env", required=True, help=f"a gymnasium id (e.g. eadrl/SeaEncounter-v0) or one of {PARALLEL_ENVS}")
     train.add_argument("--algorithm", choices=algorithms, default="EADRL")
-    train.add_argument("--steps", type=int, required=True, help="env steps (with several vessels: vessel-steps)")
-    train.add_argument("--seed", type=int, default=0, help="training seed, 0-999999 (default: 0)")
-    train.add_argument("--vessels", type=int, default=5, help="vessels of sea-parallel (default: 5)")
-    train.add_argument("--net-arch", type=int, nargs="+", default=[64, 64], help="hidden layer sizes (default: 64 64)")
-    train.add_argument("--batch-size", type=int, default=256)
-    train.add_argument("--learning-starts", type=int, default=1000)
+    train.add_argument("--steps", type=_positive_int, required=True, help="env steps (with several vessels: vessel-steps)")
+    train.add_argument("--seed", type=_training_seed, default=0, help="training seed, 0-999999 (default: 0)")
+    train.add_argument("--vessels", type=_vessel_count, default=5, help="vessels of sea-parallel (default: 5)")
     train.add_argument(
-        "--gradient-steps", type=int, default=1, help="gradient steps per env step of all slots (default: 1; try --vessels)"
+        "--net-arch", type=_positive_int, nargs="+", default=[64, 64], help="hidden layer sizes (default: 64 64)"
     )
-    train.add_argument("--noise-std", type=float, default=0.1, help="std of the Gaussian action noise (default: 0.1)")
-    train.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    train.add_argument("--batch-size", type=_positive_int, default=256, help="minibatch size (default: 256)")
+    train.add_argument(
+        "--learning-starts", type=_non_negative_int, default=1000, help="env steps before learning starts (default: 1000)"
+    )
+    train.add_argument(
+        "--gradient-steps",
+        type=_positive_int,
+        default=1,
+        help="gradient steps per env step of all slots (default: 1; try --vessels)",
+    )
+    train.add_argument("--noise-std", type=_noise_std, default=0.1, help="std of the Gaussian action noise (default: 0.1)")
+    train.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default: 1)")
     train.add_argument("--tensorboard", action="store_true", help="log to <out>/tensorboard")
     train.add_argument(
         "--config",
         metavar="FILE.yaml",
         help="the env's settings: a YAML mapping of its config fields (see eadrl config), kept in the run folder",
     )
-    train.add_argument("--out", required=True, help="run folder")
+    train.add_argument("--out", type=_out_folder, required=True, help="run folder")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
     replay = commands.add_parser(
@@ -463,8 +509,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help=TRUST_MODEL_HELP,
     )
-    replay.add_argument("--seed", type=int, default=0)
-    replay.add_argument("--out", default="runs/replay", help="output folder (default: runs/replay)")
+    replay.add_argument("--seed", type=_non_negative_int, default=0, help="episode seed (default: 0)")
+    replay.add_argument("--out", type=_out_folder, default="runs/replay", help="output folder (default: runs/replay)")
     replay.add_argument(
         "--suite-episodes",
         type=_non_negative_int,
@@ -487,13 +533,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--suite", required=True, choices=tuple(SUITES), help="evaluation suite (seeds from 1,000,000)")
     evaluate.add_argument("--episodes", type=_positive_int, help="run only the suite's first N episodes")
-    evaluate.add_argument("--seed", type=int, default=0, help="seed of the bootstrap intervals (default: 0)")
+    evaluate.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the bootstrap intervals (default: 0)")
     evaluate.add_argument(
         "--config",
         metavar="FILE.yaml",
         help=f"env settings over the suite's (e.g. a run folder's {ENV_CONFIG_FILE}, to evaluate on the training env)",
     )
-    evaluate.add_argument("--out", required=True, help="output folder")
+    evaluate.add_argument("--out", type=_out_folder, required=True, help="output folder")
     evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluate.set_defaults(handler=_evaluate)
     compare = commands.add_parser("compare", help="train algorithms x seeds under one protocol and summarise stability")
@@ -502,8 +548,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--env", required=True, help=f"an env with settings in hyperparams/common.yml, or one of {PARALLEL_ENVS}"
     )
     compare.add_argument("--seeds", nargs="+", required=True, help="training seeds: N, N-M or N,M,... (below 1,000,000)")
-    compare.add_argument("--steps", type=int, required=True, help="env steps per job")
-    compare.add_argument("--out", required=True, help="comparison folder (run folders go to OUT/<env>/<algorithm>/seed_<s>)")
+    compare.add_argument("--steps", type=_positive_int, required=True, help="env steps per job")
+    compare.add_argument(
+        "--out", type=_out_folder, required=True, help="comparison folder (run folders go to OUT/<env>/<algorithm>/seed_<s>)"
+    )
     compare.add_argument(
         "--hyperparams",
         nargs="*",
@@ -516,13 +564,13 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
     compare.add_argument("--workers", type=_positive_int, default=1, help="jobs at a time (local processes; default: 1)")
     compare.add_argument("--ray-address", help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray)")
-    compare.add_argument("--vessels", type=int, default=5, help="vessels of sea-parallel (default: 5)")
+    compare.add_argument("--vessels", type=_vessel_count, default=5, help="vessels of sea-parallel (default: 5)")
     compare.add_argument("--threads", type=_positive_int, default=1, help="torch threads per job (default: 1)")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(handler=_compare)
     report = commands.add_parser("report", help="draw the paper's figures and an HTML page from run and evaluation folders")
     report.add_argument("run_dirs", nargs="+", help="training run folders, comparison folders or evaluation folders")
-    report.add_argument("--out", required=True, help="output folder (index.html and the figures)")
+    report.add_argument("--out", type=_out_folder, required=True, help="output folder (index.html and the figures)")
     report.add_argument("--quiet", action="store_true", help="no progress bar")
     report.set_defaults(handler=_report)
     config = commands.add_parser("config", help="print the documented maritime and road settings")
@@ -542,12 +590,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     args.argv = argv
-    if not 2 <= getattr(args, "vessels", 2) <= 50:
-        parser.error(f"--vessels must be in 2..50, got {args.vessels}")
-    if getattr(args, "steps", 1) < 1:
-        parser.error(f"--steps must be positive, got {args.steps}")
-    if args.command == "train" and not 0 <= args.seed < 1_000_000:
-        parser.error(f"--seed: training seeds are 0-999999 (larger ones belong to the evaluation suites), got {args.seed}")
     from eadrl.evaluation.compare import JobsFailed
 
     try:

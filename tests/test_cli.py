@@ -66,18 +66,59 @@ def test_replay_refuses_a_model_of_another_observation_size(tmp_path: Path, caps
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["demo", "--vessels", "1"], "--vessels must be in 2..50"),
-        (["train", "--env", "eadrl/SeaEncounter-v0", "--steps", "0", "--out", "x"], "--steps must be positive"),
+        (["demo", "--vessels", "1"], "argument --vessels: expected a number of vessels in 2..50, got 1"),
+        (["demo", "--seed", "-1"], "argument --seed: expected an integer >= 0, got -1"),
+        (["train", "--env", "eadrl/SeaEncounter-v0", "--steps", "0", "--out", "x"], "--steps: expected a positive integer"),
         (["replay", "--algorithm", "PPO"], "invalid choice: 'PPO'"),
         (["replay", "--suite-episodes", "-1"], "expected an integer >= 0, got -1"),
         (["replay", "--threads", "0"], "expected a positive integer, got 0"),
+        (["replay", "--seed", "1.5"], "argument --seed: expected an integer >= 0, got '1.5'"),
+        *[
+            (["train", "--env", "sea-parallel", "--steps", "9", "--out", "x", *option], message)
+            for option, message in [
+                (["--net-arch", "64", "-3"], "argument --net-arch: expected a positive integer, got -3"),
+                (["--threads", "0"], "argument --threads: expected a positive integer, got 0"),
+                (["--gradient-steps", "-2"], "argument --gradient-steps: expected a positive integer, got -2"),
+                (["--batch-size", "0"], "argument --batch-size: expected a positive integer, got 0"),
+                (["--learning-starts", "-1"], "argument --learning-starts: expected an integer >= 0, got -1"),
+                (["--vessels", "51"], "argument --vessels: expected a number of vessels in 2..50, got 51"),
+                (["--noise-std", "-0.1"], "argument --noise-std: expected a finite std in [0, 1]"),
+                (["--noise-std", "nan"], "argument --noise-std: expected a finite std in [0, 1]"),
+                (["--noise-std", "inf"], "argument --noise-std: expected a finite std in [0, 1]"),
+            ]
+        ],
+        (["compare", "--algorithms", "TD3", "--env", "x", "--seeds", "0", "--steps", "-5", "--out", "x"],
+         "argument --steps: expected a positive integer, got -5"),
+        (["compare", "--algorithms", "TD3", "--env", "x", "--seeds", "0", "--steps", "9", "--out", "x", "--vessels", "0"],
+         "argument --vessels: expected a number of vessels in 2..50, got 0"),
+        (["evaluate", "--policy", "los", "--suite", "imazu", "--seed", "-3", "--out", "x"],
+         "argument --seed: expected an integer >= 0, got -3"),
     ],
-)
+)  # fmt: skip
 def test_bad_arguments_exit_with_a_message(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["demo", "train", "replay", "evaluate", "compare", "report"])
+def test_out_naming_a_file_is_refused(command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    taken = tmp_path / "taken.txt"
+    taken.write_text("not a folder\n")
+    required = {
+        "train": ["--env", "sea-parallel", "--steps", "9"],
+        "evaluate": ["--policy", "los", "--suite", "imazu"],
+        "compare": ["--algorithms", "TD3", "--env", "Pendulum-v1", "--seeds", "0", "--steps", "9"],
+        "report": [str(tmp_path)],
+    }
+    for out in (taken, taken / "inside"):
+        with pytest.raises(SystemExit) as exit_info:
+            main([command, *required.get(command, []), "--out", str(out)])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert f"argument --out: expected an output folder, got {out} ({taken} is a file)" in err
+    assert taken.read_text() == "not a folder\n"
 
 
 def test_unknown_training_env_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -183,7 +224,7 @@ def test_compare_on_a_local_ray(tmp_path: Path) -> None:
         (["evaluate", "--policy", "los", "--suite", "imazu", "--episodes", "0", "--out", "x"], "expected a positive integer"),
         (["compare", "--algorithms", "PPO", "--env", "Pendulum-v1", "--seeds", "0", "--steps", "9", "--out", "x"],
          "invalid choice: 'PPO'"),
-        (["train", "--env", "Pendulum-v1", "--steps", "9", "--seed", "1000000", "--out", "x"], "training seeds are 0-999999"),
+        (["train", "--env", "Pendulum-v1", "--steps", "9", "--seed", "1000000", "--out", "x"], "a training seed in 0-999999"),
     ],
 )  # fmt: skip
 def test_bad_measuring_arguments_exit_with_a_message(
