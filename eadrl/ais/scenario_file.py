@@ -48,11 +48,15 @@ vessel must be recorded from then on (within one resampling step).
 
 from __future__ import annotations
 
+import contextlib
 import datetime
+import lzma
 import math
 import re
 import warnings
-from collections.abc import Iterable, Mapping
+import zipfile
+import zlib
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -76,6 +80,8 @@ from eadrl.envs.maritime.scenario import RecordedTrack, Role, Scenario, VesselSp
 AIS_FORMATS: tuple[str, ...] = ("auto", "nmea", "marinecadastre", "dma", "csv")
 #: ``format: auto`` looks for NMEA sentences in this many non-blank lines at the start of a file.
 SNIFF_LINES = 100
+#: suffixes of the compressed AIS files the readers decompress
+_COMPRESSED_SUFFIXES = (".gz", ".bz2", ".xz", ".zip", ".zst")
 _NMEA_SENTENCE = re.compile(rb"[!$][A-Z]{2}VD[MO],|\$PGHP,")
 FILE_ROLES: tuple[Role, ...] = ("controlled", "replayed")
 #: default episode length as a multiple of the window (time to finish after a give-way manoeuvre)
@@ -218,6 +224,11 @@ def _parse_yaml(path: Path) -> tuple[Any, dict[str, int]]:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise AISFormatError(path, "file", "a readable scenario file", got=str(error)) from error
+    except UnicodeDecodeError as error:
+        line = path.read_bytes()[: error.start].count(b"\n") + 1
+        raise AISFormatError(
+            path, "file", "a UTF-8 text (YAML) scenario file", line=line, got=f"byte 0x{error.object[error.start]:02x}"
+        ) from None
     try:
         data = yaml.safe_load(text)
         root = yaml.compose(text)
@@ -419,6 +430,23 @@ def detect_format(path: str | Path) -> str:
     )
 
 
+@contextlib.contextmanager
+def _corrupt_compression_located(path: Path) -> Iterator[None]:
+    """Raise what a truncated or corrupt compressed file raises while it is read as an :class:`AISFormatError` of it."""
+    try:
+        yield
+    except (EOFError, OSError, zlib.error, lzma.LZMAError, zipfile.BadZipFile) as error:
+        # gzip.BadGzipFile and bz2's "Invalid data stream" are OSErrors; a missing file is not a corrupt one.
+        if path.suffix not in _COMPRESSED_SUFFIXES or isinstance(error, FileNotFoundError | PermissionError):
+            raise
+        kind = (
+            type(error).__name__
+            if type(error).__module__ == "builtins"
+            else f"{type(error).__module__}.{type(error).__name__}"
+        )
+        raise AISFormatError(path, "file", f"a complete, readable {path.suffix} file", got=f"{kind}: {error}") from error
+
+
 def read_ais(
     path: str | Path,
     format: str = "auto",
@@ -440,22 +468,24 @@ def read_ais(
     :param csv_options: for ``format="csv"``: ``columns`` and optionally ``sep``, ``time_format``, ``speed_scale``
         (:func:`~eadrl.ais.csv_formats.read_csv_mapped`)
     :return: the records
+    :raises AISFormatError: a bad line or field, an unknown layout, a truncated or corrupt compressed file
     """
-    if format not in AIS_FORMATS:
-        raise ValueError(f"read_ais format: expected one of {AIS_FORMATS}, got {format!r}")
-    if format == "auto":
-        format = detect_format(path)
-    if format == "nmea":
-        return read_nmea(path, problems=problems, times=times, rate_start=rate_start, rate_hz=rate_hz)
-    if times != "line" or rate_start is not None or rate_hz is not None:
-        raise ValueError(f"read_ais times, rate_start, rate_hz: NMEA files only, got a {format} file ({path})")
-    if format == "marinecadastre":
-        return read_marinecadastre(path, problems=problems)
-    if format == "dma":
-        return read_dma(path, problems=problems)
-    if "columns" not in csv_options:
-        raise ValueError("read_ais format 'csv': expected a 'columns' mapping (schema field -> column name)")
-    return read_csv_mapped(path, problems=problems, **csv_options)
+    with _corrupt_compression_located(Path(path)):
+        if format not in AIS_FORMATS:
+            raise ValueError(f"read_ais format: expected one of {AIS_FORMATS}, got {format!r}")
+        if format == "auto":
+            format = detect_format(path)
+        if format == "nmea":
+            return read_nmea(path, problems=problems, times=times, rate_start=rate_start, rate_hz=rate_hz)
+        if times != "line" or rate_start is not None or rate_hz is not None:
+            raise ValueError(f"read_ais times, rate_start, rate_hz: NMEA files only, got a {format} file ({path})")
+        if format == "marinecadastre":
+            return read_marinecadastre(path, problems=problems)
+        if format == "dma":
+            return read_dma(path, problems=problems)
+        if "columns" not in csv_options:
+            raise ValueError("read_ais format 'csv': expected a 'columns' mapping (schema field -> column name)")
+        return read_csv_mapped(path, problems=problems, **csv_options)
 
 
 @dataclass(frozen=True)
