@@ -140,18 +140,17 @@ def _replay(args: argparse.Namespace) -> int:
     replay = replay_of(scenario_file)
     summary = plot_replay(result.steps, replay, out, title=f"{scenario_file.stem}: {label}")
     length = float(replay.scenario().vessels[0].length_m or env.task.model.length_m)
-    print(f"scenario {scenario_file} ({len(env.possible_agents)} controlled vessels), policy {label}")
-    if len(replay.scenario().vessels) > 1:
-        recorded = replay.closest_approach()
-        print(
-            f"as recorded: closest approach {recorded[3]:.0f} m = {recorded[3] / length:.2f} L ({recorded[0]}-{recorded[1]}, "
-            f"t = {recorded[2] / 60:.1f} min)"
-        )
+    n_vessels, n_controlled = len(replay.tracks), len(env.possible_agents)
+    print(f"scenario {scenario_file} ({n_controlled} of its {n_vessels} vessels controlled), policy {label}")
     if summary["closest_pair"]:
-        print(
-            f"replayed:    closest approach {summary['closest_m']:.0f} m = {summary['closest_m'] / length:.2f} L "
-            f"({summary['closest_pair']}, t = {summary['closest_time_s'] / 60:.1f} min)"
-        )
+        replayed = f", the {n_vessels - n_controlled} not controlled on their AIS tracks" if n_vessels > n_controlled else ""
+        print(f"closest approach of hull centres, every pair of the {n_vessels} vessels at the replay's steps{replayed}:")
+        for name, key in (("as recorded", "recorded_closest"), ("replayed", "closest")):
+            distance_m = summary[f"{key}_m"]
+            print(
+                f"{name + ':':<12} closest approach {distance_m:.0f} m = {distance_m / length:.2f} L "
+                f"({summary[f'{key}_pair']}, t = {summary[f'{key}_time_s'] / 60:.1f} min)"
+            )
     for row in sorted(result.rows, key=lambda r: str(r["agent"])):
         print(
             f"  {row['agent']}: {row['termination_reason']:<9} min distance {row['min_distance_m']:6.0f} m  "
@@ -182,7 +181,7 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
 
     from eadrl.evaluation.runner import evaluate_policy
     from eadrl.evaluation.suites import EBG_HEADING_PERTURBATION_DEG, EBG_POSITION_PERTURBATION_M, get_suite
-    from eadrl.figures import pairwise_distances, tracks_by_agent
+    from eadrl.figures import closest_pair, pairwise_distances, tracks_by_agent
 
     rows, steps = evaluate_policy(policy, get_suite("ebg"), n_episodes, progress=progress)
     with atomic_write(out / "ebg_suite_episodes.csv") as temporary:
@@ -192,16 +191,15 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
         group = rows[rows["episode"] == episode]
         # The closest approach as the replay measures it: centre distances of every pair at every common step.
         times, distances = pairwise_distances(tracks_by_agent([r for r in steps if r["episode"] == episode]))
-        pair, values = min(distances.items(), key=lambda item: np.nanmin(item[1]))
-        k = int(np.nanargmin(values))
+        (a, b), time_s, distance_m = closest_pair(times, distances) or (("", ""), math.nan, math.nan)
         starts.append(
             {
                 "episode": episode,
                 "seed": int(group["seed"].iloc[0]),
-                "closest_m": float(values[k]),
-                "closest_lengths": float(values[k] / length_m),
-                "closest_pair": f"{pair[0]}-{pair[1]}",
-                "closest_time_s": float(times[k]),
+                "closest_m": distance_m,
+                "closest_lengths": distance_m / length_m,
+                "closest_pair": f"{a}-{b}",
+                "closest_time_s": time_s,
                 "arrived": int(group["arrived"].sum()),
             }
         )

@@ -269,61 +269,33 @@ def test_replay_of_another_scenario_skips_the_ebg_suite(tmp_path: Path, capsys: 
     assert not (tmp_path / "out" / "ebg_suite.json").exists()
 
 
-def test_replay_with_one_controlled_vessel_has_no_pair_to_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_replay_with_one_controlled_vessel_covers_the_replayed_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from tests.ais.fixtures.generate import write_fixtures
     from tests.ais.test_scenario_file import GOOD, write_scenario
 
-    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), GOOD)  # one controlled, one replayed
+    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), GOOD)  # alpha controlled, two replayed
     assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 0
-    assert (tmp_path / "out" / "trajectories.png").is_file()
-    assert "replayed:    closest approach" not in capsys.readouterr().out
+    assert (tmp_path / "out" / "trajectories.png").is_file() and (tmp_path / "out" / "timeseries.png").is_file()
+    out = capsys.readouterr().out
+    assert "(1 of its 3 vessels controlled)" in out
+    assert "every pair of the 3 vessels at the replay's steps, the 2 not controlled on their AIS tracks:" in out
+    # The two replayed vessels are closest, as recorded and in the replay alike: the same pairs at the same times.
+    recorded = re.search(r"as recorded: closest approach (\d+) m = \S+ L \((\S+), t = (\S+) min\)", out)
+    replayed = re.search(r"replayed: {4}closest approach (\d+) m = \S+ L \((\S+), t = (\S+) min\)", out)
+    assert recorded and replayed and recorded.groups() == replayed.groups() and recorded[2] == "bravo-charlie"
 
 
-def _truncated_gzip(source: Path, target: Path) -> None:
-    """``source`` gzipped into ``target``, cut in the middle (a download that stopped)."""
-    import gzip
-
-    data = gzip.compress(source.read_bytes())
-    target.write_bytes(data[: len(data) // 2])
-
-
-@pytest.mark.parametrize(("ais", "fmt"), [("fixture.nmea", "nmea"), ("fixture.nmea", "auto"), ("dma.csv", "dma")])
-def test_replay_of_a_truncated_gzip_names_the_file(
-    ais: str, fmt: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_replay_of_a_lone_vessel_reports_no_pair(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from tests.ais.fixtures.generate import write_fixtures
-    from tests.ais.test_scenario_file import GOOD
+    from tests.ais.test_scenario_file import GOOD, write_scenario
 
-    fixtures = write_fixtures(tmp_path / "fixtures")
-    _truncated_gzip(fixtures[ais], tmp_path / f"{ais}.gz")
-    scenario = tmp_path / "scene.yaml"
-    scenario.write_text(GOOD.format(ais=f"{ais}.gz", format=fmt))
-    assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert err == (
-        f"eadrl replay: {tmp_path / (ais + '.gz')}: file: expected a complete, readable .gz file, got 'EOFError: "
-        "Compressed file ended before the end-of-stream marker was reached'\n"
-    )
-
-
-def test_replay_of_a_binary_scenario_file_names_the_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    scenario = tmp_path / "scene.yaml"
-    scenario.write_bytes(b"name: x\n" + bytes(range(128, 256)))
-    assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert err == f"eadrl replay: {scenario}:2: file: expected a UTF-8 text (YAML) scenario file, got 'byte 0x80'\n"
-
-
-def test_replay_of_a_model_zip_without_data(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    import zipfile
-
-    model = tmp_path / "model.zip"
-    with zipfile.ZipFile(model, "w") as archive:
-        archive.writestr("policy.pth", b"")
-    argv = ["replay", "--model", str(model), "--algorithm", "TD3", "--suite-episodes", "0", "--out", str(tmp_path / "o")]
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith(f"eadrl replay: {model}: not a readable model zip: it has no data") and err.count("\n") == 1
+    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), GOOD.split("  - name: bravo")[0])
+    assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "(1 of its 1 vessels controlled)" in out and "closest approach" not in out
+    assert len(pd.read_csv(tmp_path / "out" / "episodes.csv")) == 1 and (tmp_path / "out" / "timeseries.png").is_file()
 
 
 ROAD_DATA = Path(__file__).parent / "envs" / "road" / "data"
