@@ -4,7 +4,8 @@ Commands:
 
 * ``demo``: run one seeded five-vessel encounter with LOS path following (zero policy action, no avoidance by
   the controlled vessels), write the tracks, a top view at the closest approach and the trace tables.
-* ``train``: train EADRL or a baseline algorithm and save the model in a run folder.
+* ``train``: train EADRL or a baseline algorithm and save the model in a run folder, with checkpoints there
+  (:mod:`eadrl.training`); ``train --resume RUN_DIR`` continues an interrupted run from its checkpoint.
 * ``replay``: replay an AIS scenario with every controlled vessel driven by a saved policy or a classical one, and
   (for the Singapore EBG) the closest approach and arrivals over the ``ebg`` suite's perturbed starts.
 * ``evaluate``: run a policy on a named evaluation suite; per-episode rows, aggregates with intervals, figures.
@@ -224,40 +225,134 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
     return summary
 
 
+#: ``eadrl train`` options (argparse dests) that ``--resume`` may change: they do not change the training
+RESUME_FREE_OPTIONS = ("resume", "checkpoint_every", "quiet")
+
+
+def _given_options(argv: Sequence[str], names: Sequence[str]) -> set[str]:
+    """The options among ``names`` (argparse dests) that ``argv`` gives, unique prefixes resolved as argparse does."""
+    given = set()
+    for token in argv:
+        if token.startswith("--"):
+            name = token[2:].split("=", 1)[0].replace("-", "_")
+            matches = [n for n in names if n == name] or [n for n in names if n.startswith(name)]
+            if len(matches) == 1:
+                given.add(matches[0])
+    return given
+
+
+def _resumed_args(args: argparse.Namespace) -> argparse.Namespace:
+    """The settings of the run ``args.resume`` names (its ``args.json``), with the options of
+    :data:`RESUME_FREE_OPTIONS` given on the command line.
+
+    :raises ValueError: not a run folder, or options given that differ from the run's
+    """
+    import json
+
+    run = Path(args.resume)
+    record = run / "args.json"
+    if not record.is_file():
+        raise ValueError(f"--resume: {run} is not a run folder of eadrl train (no {record})")
+    recorded = json.loads(record.read_text())
+    given = _given_options(args.argv, list(vars(args)))
+    conflicts = []
+    for name in sorted(given - set(RESUME_FREE_OPTIONS)):
+        value = getattr(args, name)
+        if name == "out":
+            same = Path(value).resolve() == run.resolve()
+        else:
+            same = json.loads(json.dumps(value, default=str)) == recorded.get(name)
+        if not same:
+            conflicts.append(f"--{name.replace('_', '-')} {value} (the run's: {recorded.get(name, run)})")
+    if conflicts:
+        raise ValueError(
+            f"--resume {run} trains on with the run's own settings ({record}); conflicting: {'; '.join(conflicts)} "
+            "(only --checkpoint-every and --quiet may change)"
+        )
+    settings = {**recorded, "out": str(run), "resume": str(run), "quiet": args.quiet, "argv": args.argv}
+    if "checkpoint_every" in given or "checkpoint_every" not in recorded:
+        settings["checkpoint_every"] = args.checkpoint_every
+    return argparse.Namespace(**settings)
+
+
 def _train(args: argparse.Namespace) -> int:
     import json
     import shlex
+    import signal
+    import warnings
 
     import torch
 
+    from eadrl import training
+    from eadrl.algorithms import algorithm_class
     from eadrl.algorithms.common.model_files import save_model
     from eadrl.evaluation.compare import build_model, load_env_config, make_training_env
 
+    checkpoint = None
+    if args.resume is not None:
+        args = _resumed_args(args)
+        checkpoint = training.resume_point(args.out)
+    else:
+        missing = [f"--{name}" for name in ("env", "steps", "out") if getattr(args, name) is None]
+        if missing:
+            raise ValueError(f"{', '.join(missing)} required (or --resume RUN_DIR to continue an interrupted run)")
+        manifest = Path(args.out) / training.CHECKPOINT_FOLDER / training.MANIFEST_NAME
+        if manifest.is_file():
+            raise ValueError(
+                f"--out {args.out} already holds a run with a checkpoint ({manifest}): continue it with eadrl train "
+                f"--resume {args.out}, or train into another --out"
+            )
     torch.set_num_threads(args.threads)
     out = Path(args.out)
-    env_config = load_env_config(args.config, args.env) if args.config else None
+    if checkpoint is not None:
+        env_config = args.env_config
+    else:
+        env_config = load_env_config(args.config, args.env) if args.config else None
     try:
         env = make_training_env(args.env, args.vessels, env_config)
     except ValueError as error:
         raise ValueError(f"{args.config}: {error}" if args.config else str(error)) from None
-    out.mkdir(parents=True, exist_ok=True)
-    if args.config:  # the env's settings, to reproduce the run and to evaluate the model on its env
-        write_text_atomic(out / ENV_CONFIG_FILE, Path(args.config).read_text())
-    settings: dict[str, Any] = {
-        "learning_starts": args.learning_starts,
-        "batch_size": args.batch_size,
-        "gradient_steps": args.gradient_steps,
-        "policy_kwargs": {"net_arch": args.net_arch},
-        "noise_std": args.noise_std,
-        "tensorboard_log": str(out / "tensorboard") if args.tensorboard else None,
-    }
-    model = build_model(args.algorithm, env, settings, args.seed, verbose=1)
-    write_text_atomic(out / "command.txt", shlex.join(["eadrl", *args.argv]) + "\n")
-    record = {**vars(args), "env_config": env_config}
-    write_text_atomic(out / "args.json", json.dumps(record, default=str, indent=2) + "\n")
-    model.learn(total_timesteps=args.steps, progress_bar=not args.quiet)
-    save_model(model, out / "model.zip")
-    env.close()  # a road env gives up the process's libsumo simulation
+    try:
+        if checkpoint is None:
+            out.mkdir(parents=True, exist_ok=True)
+            if args.config:  # the env's settings, to reproduce the run and to evaluate the model on its env
+                write_text_atomic(out / ENV_CONFIG_FILE, Path(args.config).read_text())
+            settings: dict[str, Any] = {
+                "learning_starts": args.learning_starts,
+                "batch_size": args.batch_size,
+                "gradient_steps": args.gradient_steps,
+                "policy_kwargs": {"net_arch": args.net_arch},
+                "noise_std": args.noise_std,
+                "tensorboard_log": str(out / "tensorboard") if args.tensorboard else None,
+            }
+            model = build_model(args.algorithm, env, settings, args.seed, verbose=1)
+            write_text_atomic(out / "command.txt", shlex.join(["eadrl", *args.argv]) + "\n")
+            record = {**vars(args), "env_config": env_config}
+            write_text_atomic(out / "args.json", json.dumps(record, default=str, indent=2) + "\n")
+        else:
+            with warnings.catch_warnings(record=True) as caught:  # the missing replay buffer: one line
+                warnings.simplefilter("always")
+                model = training.load_checkpoint(checkpoint, algorithm_class(args.algorithm), env)
+            for warning in caught:
+                print(f"eadrl train: warning: {warning.message}", file=sys.stderr)
+            commands = (out / "command.txt").read_text() if (out / "command.txt").is_file() else ""
+            write_text_atomic(out / "command.txt", commands + shlex.join(["eadrl", *args.argv]) + "\n")
+            stage = f", {args.algorithm} stage {checkpoint.stage}" if checkpoint.stage is not None else ""
+            since = f" since step {checkpoint.switch_step}" if checkpoint.switch_step is not None else ""
+            print(f"resuming {out} from step {checkpoint.num_timesteps} of {args.steps}{stage}{since}")
+        result = training.train(model, args.steps, out / training.CHECKPOINT_FOLDER, args.checkpoint_every, not args.quiet)
+        if result.signal is not None:
+            saved = result.checkpoint
+            where = f"checkpoint at step {saved.num_timesteps} in {saved.folder}" if saved else "no step since the start"
+            print(
+                f"eadrl train: stopped by {signal.Signals(result.signal).name}: {where}; continue with: eadrl train "
+                f"--resume {out}",
+                file=sys.stderr,
+            )
+            return 128 + result.signal
+        save_model(model, out / "model.zip")
+    finally:
+        env.close()  # a road env gives up the process's libsumo simulation
     print(f"saved {out / 'model.zip'} after {model.num_timesteps} steps")
     return 0
 
@@ -452,6 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
     from eadrl.evaluation.compare import PARALLEL_ENVS
     from eadrl.evaluation.policy import CLASSICAL_POLICIES
     from eadrl.evaluation.suites import SUITES
+    from eadrl.training import DEFAULT_CHECKPOINT_EVERY
 
     algorithms = tuple(ALGORITHMS)
     classical = "|".join(CLASSICAL_POLICIES)
@@ -463,9 +559,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--vessels", type=_vessel_count, default=5, help="number of vessels, 2-50 (default: 5)")
     demo.set_defaults(handler=_demo)
     train = commands.add_parser("train", help="train EADRL or a baseline and save the model in a run folder")
-    train.add_argument("--env", required=True, help=f"a gymnasium id (e.g. eadrl/SeaEncounter-v0) or one of {PARALLEL_ENVS}")
+    # --env, --steps and --out: required unless --resume (_train checks)
+    train.add_argument("--env", help=f"a gymnasium id (e.g. eadrl/SeaEncounter-v0) or one of {PARALLEL_ENVS}")
     train.add_argument("--algorithm", choices=algorithms, default="EADRL")
-    train.add_argument("--steps", type=_positive_int, required=True, help="env steps (with several vessels: vessel-steps)")
+    train.add_argument("--steps", type=_positive_int, help="env steps (with several vessels: vessel-steps)")
     train.add_argument("--seed", type=_training_seed, default=0, help="training seed, 0-999999 (default: 0)")
     train.add_argument("--vessels", type=_vessel_count, default=5, help="vessels of sea-parallel (default: 5)")
     train.add_argument(
@@ -489,7 +586,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.yaml",
         help="the env's settings: a YAML mapping of its config fields (see eadrl config), kept in the run folder",
     )
-    train.add_argument("--out", type=_out_folder, required=True, help="run folder")
+    train.add_argument("--out", type=_out_folder, help="run folder")
+    train.add_argument(
+        "--checkpoint-every",
+        type=_non_negative_int,
+        default=DEFAULT_CHECKPOINT_EVERY,
+        metavar="STEPS",
+        help=f"save a checkpoint (model, replay buffer, RNG states) in OUT/checkpoint every STEPS env steps and on "
+        f"SIGINT/SIGTERM (default: {DEFAULT_CHECKPOINT_EVERY}; 0: only on a signal)",
+    )
+    train.add_argument(
+        "--resume",
+        metavar="RUN_DIR",
+        help="continue the interrupted run in RUN_DIR from its checkpoint, with the run's own settings (args.json)",
+    )
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
     replay = commands.add_parser(
