@@ -20,9 +20,11 @@ fields ``eadrl config`` prints); ``train`` keeps a copy in the run folder (``env
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +34,8 @@ from eadrl.data_paths import PROJECT_ROOT
 from eadrl.envs.maritime.envs import SeaParallelEnv
 from eadrl.io import atomic_write, write_text_atomic
 
+#: the eadrl package: warnings raised from its files are shown in one line
+_PACKAGE_DIR = Path(__file__).resolve().parent
 #: the EADRL model trained for the Singapore EBG encounter, shipped with the project (``models/README.md``)
 BUNDLED_EBG_MODEL = PROJECT_ROOT / "models" / "eadrl_singapore_ebg.zip"
 #: the copy of ``eadrl train --config``'s file in the run folder
@@ -692,6 +696,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(
+    command: str, fallback: Callable[..., None], message: Warning | str, category: type[Warning], filename: str, *rest: Any
+) -> None:
+    """``warnings.showwarning`` of the CLI: eadrl's own warnings as one line ``eadrl <command>: warning: ...`` on
+    stderr, other packages' as ``fallback`` shows them."""
+    if Path(filename).resolve().is_relative_to(_PACKAGE_DIR):
+        print(f"eadrl {command}: warning: {message}", file=sys.stderr)
+    else:
+        fallback(message, category, filename, *rest)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``eadrl`` command."""
     parser = build_parser()
@@ -701,7 +716,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from eadrl.evaluation.compare import JobsFailed
 
     try:
-        return int(args.handler(args))
+        with warnings.catch_warnings():
+            warnings.showwarning = functools.partial(_show_warning, args.command, warnings.showwarning)
+            return int(args.handler(args))
     except (FileNotFoundError, ValueError) as error:
         print(f"eadrl {args.command}: {error}", file=sys.stderr)
         return 2

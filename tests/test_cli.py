@@ -298,6 +298,39 @@ def test_replay_of_a_lone_vessel_reports_no_pair(tmp_path: Path, capsys: pytest.
     assert len(pd.read_csv(tmp_path / "out" / "episodes.csv")) == 1 and (tmp_path / "out" / "timeseries.png").is_file()
 
 
+def test_replay_warns_of_a_far_off_crs_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from eadrl.ais.projection import crs_misfit
+    from tests.ais.fixtures.generate import write_fixtures
+    from tests.ais.test_scenario_file import GOOD, write_scenario
+
+    text = GOOD.replace("crs: EPSG:32648", "crs: EPSG:32610")  # UTM 10N (the US west coast) for Singapore
+    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), text)
+    assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and warnings[0].startswith(f"eadrl replay: warning: {scenario}: crs: EPSG:32610 (WGS 84 / UTM")
+    assert "lie outside its area of use (lat 0..84, lon -126..-120 deg); its point scale there is 1.47" in warnings[0]
+    assert warnings[0].endswith("% longer than on the ground; crs: auto would take EPSG:32648")
+    # The zone of the data, Singapore's own TM grid and Web Mercator at the equator suit; a neighbouring zone does not.
+    assert [crs_misfit(code, [1.25, 1.27], [103.9, 104.0]) for code in ("EPSG:32648", "EPSG:3414", "EPSG:3857")] == [None] * 3
+    assert "area of use" in str(crs_misfit("EPSG:32647", [1.25, 1.27], [103.9, 104.0]))
+    assert "is 2.06" in str(crs_misfit("EPSG:3857", [59.0, 61.0], [10.0, 11.0]))  # in its area, but a scale of 2
+
+
+def test_replay_warns_of_a_vessel_faster_than_its_model(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.ais.fixtures.generate import write_fixtures
+    from tests.ais.test_scenario_file import GOOD, write_scenario
+
+    # alpha (5.5 m/s) made 10 m long: the supply vessel Froude-scaled to 10 m tops out at 9.2 * (10 / 82.45)^0.5 m/s.
+    text = GOOD.replace("    role: controlled\n", "    role: controlled\n    length_m: 10\n    beam_m: 3\n")
+    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), text)
+    assert main(["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert warnings == [
+        f"eadrl replay: warning: {scenario}: vessel alpha is recorded at 5.5 m/s (10.8 kn) on average, above the 3.2 m/s "
+        "top speed of its model (supply vessel (82.45 m) scaled to 10 m x 3 m): it falls behind its recorded track"
+    ]
+
+
 ROAD_DATA = Path(__file__).parent / "envs" / "road" / "data"
 
 

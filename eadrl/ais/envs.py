@@ -16,6 +16,7 @@ Each takes ``scenario_file=`` (a YAML scenario file, :mod:`eadrl.ais.scenario_fi
 from __future__ import annotations
 
 import functools
+import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar
@@ -25,10 +26,12 @@ from eadrl.data_paths import MARITIME_SCENARIOS_DIR
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.env import JointNavigationEnv, NavigationEnv
 from eadrl.envs.common.parallel import ParallelNavigationEnv
+from eadrl.envs.maritime.scenario import Scenario
 from eadrl.envs.maritime.task import MaritimeTask
 
 #: The headline scenario: the Singapore EBG encounter, reconstructed (``maritime_scenarios/README.md``).
 SINGAPORE_EBG_FILE = MARITIME_SCENARIOS_DIR / "singapore_ebg.yaml"
+_KNOTS_PER_M_S = 3600.0 / 1852.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -42,6 +45,24 @@ def replay_of(scenario_file: str | Path | None) -> Replay:
     if not path.is_file():
         raise ValueError(f"scenario_file: expected an existing scenario file, got {str(path)!r}")
     return _cached_replay(str(path), path.stat().st_mtime_ns)
+
+
+def warn_of_fast_vessels(replay: Replay, scenario: Scenario, task: MaritimeTask) -> None:
+    """Warn, one line each, of controlled vessels whose recorded mean speed is above the top speed of the model the
+    task gives them (its vessel model scaled to their AIS length and beam): they cannot keep their recorded schedule."""
+    model = task.model
+    for vessel in scenario.vessels:
+        if vessel.role != "controlled":
+            continue
+        scaled = model.scaled(vessel.length_m or model.length_m, vessel.beam_m or model.beam_m)
+        if vessel.speed_m_s > scaled.top_speed_m_s:
+            size = "" if vessel.length_m else "; AIS gives no length: set length_m and beam_m in the scenario file"
+            warnings.warn(
+                f"{replay.spec.path}: vessel {vessel.name} is recorded at {vessel.speed_m_s:.1f} m/s "
+                f"({vessel.speed_m_s * _KNOTS_PER_M_S:.1f} kn) on average, above the {scaled.top_speed_m_s:.1f} m/s top speed "
+                f"of its model ({scaled.name}): it falls behind its recorded track{size}",
+                stacklevel=2,
+            )
 
 
 class AISReplayEnv(NavigationEnv):
@@ -67,7 +88,9 @@ class AISReplayEnv(NavigationEnv):
     ) -> None:
         self.replay = replay_of(scenario_file)
         self.ego = self.replay.spec.ego if ego is None else ego
-        super().__init__(config, render_mode, scenario=self.replay.scenario([self.ego]))
+        scenario = self.replay.scenario([self.ego])
+        super().__init__(config, render_mode, scenario=scenario)
+        warn_of_fast_vessels(self.replay, scenario, self.task)
 
 
 class AISParallelEnv(ParallelNavigationEnv):
@@ -90,7 +113,9 @@ class AISParallelEnv(ParallelNavigationEnv):
         controlled: Iterable[str] | None = None,
     ) -> None:
         self.replay = replay_of(scenario_file)
-        super().__init__(config, render_mode, scenario=self.replay.scenario(controlled))
+        scenario = self.replay.scenario(controlled)
+        super().__init__(config, render_mode, scenario=scenario)
+        warn_of_fast_vessels(self.replay, scenario, self.task)
 
 
 class AISJointEnv(JointNavigationEnv):
@@ -107,4 +132,6 @@ class AISJointEnv(JointNavigationEnv):
         controlled: Iterable[str] | None = None,
     ) -> None:
         self.replay = replay_of(scenario_file)
-        super().__init__(config, render_mode, scenario=self.replay.scenario(controlled))
+        scenario = self.replay.scenario(controlled)
+        super().__init__(config, render_mode, scenario=scenario)
+        warn_of_fast_vessels(self.replay, scenario, self.task)

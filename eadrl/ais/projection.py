@@ -15,12 +15,74 @@ distances are grid distances.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from pyproj import CRS, Transformer
+from pyproj import CRS, Proj, Transformer
 from pyproj.aoi import AreaOfInterest
 from pyproj.database import query_utm_crs_info
+
+#: how far positions may lie outside a projected CRS's area of use [deg] before :func:`crs_misfit` objects
+AREA_MARGIN_DEG = 1.0
+#: the largest point scale error of a projection over the data (1 %: 10 m per km) before :func:`crs_misfit` objects
+MAX_SCALE_ERROR = 0.01
+
+
+def _finite_positions(lat_deg: ArrayLike, lon_deg: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    lat = np.asarray(lat_deg, dtype=np.float64).ravel()
+    lon = np.asarray(lon_deg, dtype=np.float64).ravel()
+    finite = np.isfinite(lat) & np.isfinite(lon)
+    return lat[finite], lon[finite]
+
+
+def crs_misfit(crs: str | CRS, lat_deg: ArrayLike, lon_deg: ArrayLike) -> str | None:
+    """Why a projected CRS does not suit WGS 84 positions, in words, or None when it does.
+
+    It does not when the positions lie over :data:`AREA_MARGIN_DEG` outside its area of use, or where its point
+    scale differs from 1 by over :data:`MAX_SCALE_ERROR` (distances in the frame are then off by as much; UTM 10N at
+    Singapore: scale 1.47).
+
+    :param crs: the projected CRS
+    :param lat_deg: latitudes [deg] (NaNs ignored)
+    :param lon_deg: longitudes [deg]
+    """
+    crs = CRS.from_user_input(crs)
+    lat, lon = _finite_positions(lat_deg, lon_deg)
+    if not lat.size:
+        return None
+    south, north, west, east = lat.min(), lat.max(), lon.min(), lon.max()
+    area = crs.area_of_use
+    outside = area is not None and (
+        west < area.west - AREA_MARGIN_DEG
+        or east > area.east + AREA_MARGIN_DEG
+        or south < area.south - AREA_MARGIN_DEG
+        or north > area.north + AREA_MARGIN_DEG
+    )
+    corners_lon = np.array([west, west, east, east, 0.5 * (west + east)])
+    corners_lat = np.array([south, north, south, north, 0.5 * (south + north)])
+    factors = Proj(crs).get_factors(corners_lon, corners_lat)
+    scales = np.concatenate([np.atleast_1d(factors.meridional_scale), np.atleast_1d(factors.parallel_scale)])
+    worst = float(scales[np.argmax(np.abs(scales - 1.0))]) if np.isfinite(scales).all() else math.nan
+    if not outside and abs(worst - 1.0) <= MAX_SCALE_ERROR:  # False for NaN
+        return None
+    data = f"the data (lat {south:.4f}..{north:.4f}, lon {west:.4f}..{east:.4f} deg)"
+    parts = [f"{crs.to_string()} ({crs.name}): "]
+    if outside and area is not None:
+        bounds = f"lat {area.south:g}..{area.north:g}, lon {area.west:g}..{area.east:g} deg"
+        parts.append(f"{data} lie outside its area of use ({bounds}); its point scale there ")
+    else:
+        parts.append(f"its point scale at {data} ")
+    if math.isnan(worst):
+        parts.append("is not defined")
+    else:
+        longer = "longer" if worst > 1.0 else "shorter"
+        parts.append(f"is {worst:.4f}: distances {100.0 * abs(worst - 1.0):.3g} % {longer} than on the ground")
+    try:
+        parts.append(f"; crs: auto would take {utm_crs_for(lat, lon).to_string()}")
+    except ValueError:
+        pass
+    return "".join(parts)
 
 
 def utm_crs_for(lat_deg: ArrayLike, lon_deg: ArrayLike) -> CRS:
@@ -31,12 +93,9 @@ def utm_crs_for(lat_deg: ArrayLike, lon_deg: ArrayLike) -> CRS:
     :return: e.g. ``CRS("EPSG:32648")`` near Singapore
     :raises ValueError: no finite position, or positions outside [-90, 90] x [-180, 180]
     """
-    lat = np.asarray(lat_deg, dtype=np.float64).ravel()
-    lon = np.asarray(lon_deg, dtype=np.float64).ravel()
-    finite = np.isfinite(lat) & np.isfinite(lon)
-    if not finite.any():
+    lat, lon = _finite_positions(lat_deg, lon_deg)
+    if not lat.size:
         raise ValueError("utm_crs_for: expected at least one finite (lat, lon) position")
-    lat, lon = lat[finite], lon[finite]
     if np.any(np.abs(lat) > 90.0) or np.any(np.abs(lon) > 180.0):
         raise ValueError("utm_crs_for: expected latitudes in [-90, 90] and longitudes in [-180, 180] [deg]")
     centre_lat = 0.5 * (lat.min() + lat.max())
@@ -78,6 +137,17 @@ class LocalFrame:
         # Grid bearing of true north at the origin: the image of a 0.001 deg step north.
         east_n, north_n = self._forward.transform(origin_lon_deg, origin_lat_deg + 1e-3)
         self.true_north_grid_bearing_rad = math.atan2(east_n - easting, north_n - northing)
+
+    def warn_if_misfit(self, lat_deg: ArrayLike, lon_deg: ArrayLike, source: str = "LocalFrame") -> None:
+        """Warn (one line, starting with ``source``) when the frame's CRS does not suit the data (:func:`crs_misfit`).
+
+        :param lat_deg: latitudes of the data [deg]
+        :param lon_deg: longitudes of the data [deg]
+        :param source: what chose the CRS, e.g. ``"scene.yaml: crs"``
+        """
+        problem = crs_misfit(self.crs, lat_deg, lon_deg)
+        if problem is not None:
+            warnings.warn(f"{source}: {problem}", stacklevel=2)
 
     def __repr__(self) -> str:
         return f"LocalFrame(origin=({self.origin_lat_deg:.6f}, {self.origin_lon_deg:.6f}), crs={self.crs.to_string()!r})"

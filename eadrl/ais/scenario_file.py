@@ -647,13 +647,11 @@ def load_replay(path: str | Path) -> Replay:
             f"(time_window of {spec.path.name})",
             got=got,
         )
-    if spec.origin_lat_lon_deg is None:
-        window_rows = wanted[in_window]
-        lat, lon = window_rows["lat"].to_numpy(), window_rows["lon"].to_numpy()
-        origin = (0.5 * (lat.min() + lat.max()), 0.5 * (lon.min() + lon.max()))
-    else:
-        origin = spec.origin_lat_lon_deg
+    window_rows = wanted[in_window]
+    lat, lon = window_rows["lat"].to_numpy(), window_rows["lon"].to_numpy()
+    origin = spec.origin_lat_lon_deg or (0.5 * (lat.min() + lat.max()), 0.5 * (lon.min() + lon.max()))
     frame = LocalFrame(origin[0], origin[1], spec.crs)
+    frame.warn_if_misfit(lat, lon, source=f"{spec.path}: crs{'' if spec.crs else ' auto'}")
     cleaned = clean_positions(wanted, frame, spec.cleaning)
     static = vessel_static(records)
     offsets = antenna_offsets(wanted)
