@@ -422,8 +422,9 @@ def train(
     """Train ``model`` until it has done ``total_timesteps`` env steps (its steps so far included: a resumed model
     continues), with checkpoints in ``folder`` every ``checkpoint_every`` steps and on SIGINT/SIGTERM.
 
-    A run that ends with all its steps saves a last checkpoint when it checkpoints at all (``checkpoint_every`` > 0,
-    or an earlier checkpoint in ``folder``), so that the folder never describes an earlier state of a finished run.
+    A run that ends with all its steps saves a last checkpoint when ``folder`` holds one (an earlier checkpoint of
+    this run), so that the folder never describes an earlier state of a finished run; a run shorter than
+    ``checkpoint_every`` leaves none.
 
     :param callback: more callbacks, after the checkpoint callback
     :param stop: the stop requests (default: a new :class:`StopSignals`); entered here
@@ -438,8 +439,6 @@ def train(
         if checkpoints.stopped_by is not None:
             return TrainingResult(checkpoints.last, checkpoints.stopped_by)
         final = checkpoints.last
-        if (checkpoint_every > 0 or (Path(folder) / MANIFEST_NAME).is_file()) and (
-            final is None or final.num_timesteps != model.num_timesteps
-        ):
+        if (Path(folder) / MANIFEST_NAME).is_file() and (final is None or final.num_timesteps != model.num_timesteps):
             final = save_checkpoint(model, folder, total_timesteps)
     return TrainingResult(final, None)
