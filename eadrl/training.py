@@ -26,6 +26,8 @@ because its state inside the episode in progress is not saved (SB3 resets the en
 resumed run is reproducible, and equals the uninterrupted run exactly when the interruption falls on an episode
 end of an env whose reset draws nothing from ``np_random``; otherwise the two differ from the interruption on.
 An env whose ``np_random`` is not reachable (e.g. the parallel envs) is reseeded from (seed, step) at the resume.
+Also past exactness: VecNormalize updates its statistics once more at that reset, and SB3's ``learn`` resets a
+stateful action noise (Ornstein-Uhlenbeck; the CLI's Gaussian noise has none) at every call.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
+from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.algorithms.common.model_files import load_model, save_model, sha256_of
 from eadrl.io import atomic_write, write_text_atomic
 
@@ -301,7 +304,8 @@ def load_checkpoint(checkpoint: Checkpoint, algorithm: type[Algorithm], env: Any
     else:
         missing = f"{buffer} is missing" if buffer is not None else f"{checkpoint.folder} has no replay buffer file"
         pool = " (EADRL: the classic pool starts empty, without the classic behaviours seen so far)"
-        warnings.warn(f"{missing}: resuming with an empty replay buffer{pool if hasattr(model, 'pool') else ''}", stacklevel=2)
+        classic = isinstance(model.replay_buffer, ClassicBehaviourReplayBuffer)
+        warnings.warn(f"{missing}: resuming with an empty replay buffer{pool if classic else ''}", stacklevel=2)
     rng_path = checkpoint.path("rng")
     assert rng_path is not None
     restore_rng_state(model, json.loads(rng_path.read_text()))
