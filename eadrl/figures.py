@@ -89,7 +89,8 @@ def plot_replay(steps: Sequence[dict[str, Any]], replay: Replay, out: Path, titl
     tracks = tracks_by_agent(steps)
     step_times = np.unique(np.concatenate([track["time_s"] for track in tracks.values()]))
     others = [name for name in replay.tracks if name not in tracks]
-    everyone = {**tracks, **recorded_tracks_at(replay, others, step_times)}
+    replayed = recorded_tracks_at(replay, others, step_times)
+    everyone = {name: tracks[name] if name in tracks else replayed[name] for name in replay.tracks}  # the file's order
     times, distances = pairwise_distances(everyone)
     figure = Figure(figsize=(7.0, 7.0), dpi=100)
     FigureCanvasAgg(figure)
