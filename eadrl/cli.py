@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -718,7 +719,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = functools.partial(_show_warning, args.command, warnings.showwarning)
-            return int(args.handler(args))
+            code = int(args.handler(args))
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at exit
+        return code
+    except BrokenPipeError:  # the output piped into a command that stopped reading it (`| head`)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error when Python exits
+        return 1
     except (FileNotFoundError, ValueError) as error:
         print(f"eadrl {args.command}: {error}", file=sys.stderr)
         return 2

@@ -413,3 +413,17 @@ def test_train_on_an_own_road_network_and_evaluate_on_it(tmp_path: Path, capsys:
     capsys.readouterr()
     assert main(["evaluate", "--policy", str(run / "model.zip"), "--suite", "imazu", "--out", str(tmp_path / "e2")]) == 2
     assert "--config" in capsys.readouterr().err  # the note, then the refusal of a car model on a sea suite
+
+
+def test_output_into_a_closed_pipe_is_no_traceback() -> None:
+    import os
+    import subprocess
+    import sys
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # `eadrl config | head` after head has stopped reading
+    done = subprocess.run(
+        [sys.executable, "-m", "eadrl.cli", "config"], stdout=write_end, stderr=subprocess.PIPE, text=True, check=False
+    )
+    os.close(write_end)
+    assert done.returncode == 1 and "Traceback" not in done.stderr and done.stderr == ""
