@@ -33,7 +33,9 @@ def validate_actions(action: Any, shape: tuple[int, ...]) -> NDArray[np.float64]
     array = np.asarray(action, dtype=np.float64)
     if array.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {array.shape}")
-    if not np.isfinite(array.sum()):  # one reduction: NaN or inf anywhere makes the sum non-finite
+    with np.errstate(invalid="ignore", over="ignore"):
+        total = array.sum()  # one reduction: NaN or inf anywhere makes the sum non-finite (so may huge finite values)
+    if not np.isfinite(total) and not np.isfinite(array).all():
         raise ValueError(f"action must be finite, got {array.tolist()}")
     return np.minimum(np.maximum(array, -1.0), 1.0)
 
