@@ -33,7 +33,7 @@ import numpy as np
 
 from eadrl.data_paths import PROJECT_ROOT
 from eadrl.envs.maritime.envs import SeaParallelEnv
-from eadrl.io import atomic_write, write_text_atomic
+from eadrl.io import atomic_write, save_figure_atomic, write_text_atomic
 
 #: the eadrl package: warnings raised from its files are shown in one line
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -110,7 +110,7 @@ def _demo(args: argparse.Namespace) -> int:
     axes.set_ylabel("north [m]")
     axes.set_title(f"{env.task.scenario.name if env.task.scenario else ''}: LOS tracks, seed {args.seed}")
     axes.legend(fontsize=7)
-    figure.savefig(out / "trajectories.png")
+    save_figure_atomic(figure, out / "trajectories.png")
     for row in sorted(episodes, key=lambda r: str(r["agent"])):
         print(
             f"{row['agent']}: {row['termination_reason']:<9} return {row['return']:8.2f}  "

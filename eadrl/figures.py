@@ -15,6 +15,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from eadrl.io import save_figure_atomic
+
 if TYPE_CHECKING:
     from eadrl.ais.scenario_file import Replay
 
@@ -110,7 +112,7 @@ def plot_replay(steps: Sequence[dict[str, Any]], replay: Replay, out: Path, titl
     axes.set_ylabel("north [m]")
     axes.set_title(f"{title}\nsolid: driven, dotted: recorded (AIS), grey dashed: replayed as recorded", fontsize=9)
     axes.legend(fontsize=7)
-    figure.savefig(out / "trajectories.png")
+    save_figure_atomic(figure, out / "trajectories.png")
 
     figure = Figure(figsize=(8.0, 9.0), dpi=100)
     FigureCanvasAgg(figure)
@@ -135,7 +137,7 @@ def plot_replay(steps: Sequence[dict[str, Any]], replay: Replay, out: Path, titl
         panels[3].legend(fontsize=6, ncol=4)
     panels[0].set_title(title, fontsize=9)
     figure.tight_layout()
-    figure.savefig(out / "timeseries.png")
+    save_figure_atomic(figure, out / "timeseries.png")
 
     files = ["trajectories.png", "timeseries.png", "steps.csv", "episodes.csv"]
     recorded_times, recorded_distances = pairwise_distances(recorded_tracks_at(replay, list(everyone), step_times))

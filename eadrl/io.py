@@ -13,6 +13,7 @@ import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 
 @contextmanager
@@ -47,4 +48,10 @@ def atomic_write(path: str | os.PathLike[str]) -> Iterator[Path]:
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` through :func:`atomic_write`."""
     with atomic_write(path) as temporary:
-        temporary.write_text(text)
+        temporary.write_text(text, encoding="utf-8")
+
+
+def save_figure_atomic(figure: Any, path: str | os.PathLike[str]) -> None:
+    """``figure.savefig(path)`` (a matplotlib figure) through :func:`atomic_write`; the format follows the suffix."""
+    with atomic_write(path) as temporary:
+        figure.savefig(temporary)

@@ -272,8 +272,9 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
     run_dir.mkdir(parents=True)
     settings = job.hyperparams
     seeds = [VALIDATION_SEED_BASE + k for k in range(int(settings.get("eval_episodes", 10)))]
-    (run_dir / "job.json").write_text(
-        json.dumps({**asdict(job), "eval_seeds": seeds, "eval_every": settings.get("eval_every")}, indent=2) + "\n"
+    write_text_atomic(
+        run_dir / "job.json",
+        json.dumps({**asdict(job), "eval_seeds": seeds, "eval_every": settings.get("eval_every")}, indent=2) + "\n",
     )
     started = time.perf_counter()
     env = make_training_env(job.env, job.n_vessels, job.env_config)

@@ -30,6 +30,7 @@ from matplotlib.patches import Patch
 from tqdm import tqdm
 
 from eadrl.figures import KNOTS_PER_M_S, pairwise_distances, tracks_by_agent
+from eadrl.io import save_figure_atomic, write_text_atomic
 
 #: resolution of every figure [dots per inch]
 DPI = 90
@@ -819,10 +820,10 @@ def build_report(run_dirs: Sequence[Path], out: Path, progress: bool = True) -> 
     out.mkdir(parents=True, exist_ok=True)
     jobs = [job for section in sections for job in section.figures]
     for job in tqdm(jobs, desc="eadrl report", unit="figure", disable=not progress):
-        job.draw().savefig(out / job.name)
+        save_figure_atomic(job.draw(), out / job.name)
     page = out / "index.html"
-    page.write_text(_page(sections, out, len(training), len(evaluated)), encoding="utf-8")
-    (out / "tables.md").write_text(markdown_tables(training, evaluated), encoding="utf-8")
+    write_text_atomic(page, _page(sections, out, len(training), len(evaluated)))
+    write_text_atomic(out / "tables.md", markdown_tables(training, evaluated))
     return page
 
 

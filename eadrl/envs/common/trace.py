@@ -15,6 +15,8 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import pandas as pd
 
+from eadrl.io import atomic_write
+
 #: columns every per-step trace row has
 STEP_COLUMNS: tuple[str, ...] = (
     "episode",  # episode counter of the recorder
@@ -57,7 +59,8 @@ def write_table(rows: Sequence[dict[str, Any]], path: Path, columns: Sequence[st
         except ImportError as error:
             raise ImportError(f"{path}: writing Parquet needs pyarrow (pip install 'eadrl[parquet]')") from error
     else:
-        frame.to_csv(path, index=False)
+        with atomic_write(path) as temporary:
+            frame.to_csv(temporary, index=False)
 
 
 def read_table(path: Path) -> pd.DataFrame:
