@@ -177,3 +177,11 @@ def test_declared_partition_is_read_from_a_vec_env() -> None:
     assert declared_partition(make_vec_env(RiskCountEnv)) is None  # no such attribute
     assert declared_partition(None) is None
     assert declared_manoeuvres(vec_env) is None and declared_manoeuvres(None) is None
+
+
+def test_a_declared_attribute_of_the_wrong_type_is_a_clear_error() -> None:
+    class Wrong(PartitionedEnv):
+        classic_manoeuvres = "hold course"
+
+    with pytest.raises(ValueError, match=r"env\.classic_manoeuvres must be a ClassicManoeuvres or None, got str"):
+        declared_manoeuvres(make_vec_env(Wrong))

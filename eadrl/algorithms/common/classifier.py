@@ -30,7 +30,7 @@ partition and of the replay buffer.
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -38,6 +38,8 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env import VecEnv
 
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres
+
+_Declared = TypeVar("_Declared", BehaviourPartition, ClassicManoeuvres)
 
 #: sub-space id of an observation that no known sub-space holds (returned by ``classify`` only)
 UNKNOWN = -1
@@ -435,35 +437,27 @@ class ObservedBehaviourClassifier:
         return self.actions.points[ids]
 
 
-def declared_partition(env: VecEnv | None) -> BehaviourPartition | None:
-    """The behaviour partition declared by the first sub-env of ``env``, or None if it declares none.
+def _declared(env: VecEnv | None, attribute: str, kind: type[_Declared]) -> _Declared | None:
+    """``attribute`` of the first sub-env of ``env`` if it is a ``kind``; None if the env or the attribute is absent.
 
-    :param env: the training VecEnv (its sub-envs may lack the attribute)
-    :raise ValueError: the attribute exists but is not a :class:`BehaviourPartition`
+    :raise ValueError: the attribute exists but is neither a ``kind`` nor None
     """
     if env is None:
         return None
     try:
-        partition = env.get_attr("behaviour_partition", indices=[0])[0]
+        value = env.get_attr(attribute, indices=[0])[0]
     except AttributeError:
         return None
-    if partition is not None and not isinstance(partition, BehaviourPartition):
-        raise ValueError(f"env.behaviour_partition must be a BehaviourPartition or None, got {type(partition).__name__}")
-    return partition
+    if value is not None and not isinstance(value, kind):
+        raise ValueError(f"env.{attribute} must be a {kind.__name__} or None, got {type(value).__name__}")
+    return value
+
+
+def declared_partition(env: VecEnv | None) -> BehaviourPartition | None:
+    """The behaviour partition declared by the first sub-env of ``env`` (the training VecEnv), or None."""
+    return _declared(env, "behaviour_partition", BehaviourPartition)
 
 
 def declared_manoeuvres(env: VecEnv | None) -> ClassicManoeuvres | None:
-    """The classic manoeuvres declared by the first sub-env of ``env``, or None if it declares none.
-
-    :param env: the training VecEnv (its sub-envs may lack the attribute)
-    :raise ValueError: the attribute exists but is not a :class:`ClassicManoeuvres`
-    """
-    if env is None:
-        return None
-    try:
-        manoeuvres = env.get_attr("classic_manoeuvres", indices=[0])[0]
-    except AttributeError:
-        return None
-    if manoeuvres is not None and not isinstance(manoeuvres, ClassicManoeuvres):
-        raise ValueError(f"env.classic_manoeuvres must be ClassicManoeuvres or None, got {type(manoeuvres).__name__}")
-    return manoeuvres
+    """The classic manoeuvres declared by the first sub-env of ``env`` (the training VecEnv), or None."""
+    return _declared(env, "classic_manoeuvres", ClassicManoeuvres)
