@@ -129,8 +129,8 @@ class EADRL(DRL):
     ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
     pair, no raw stage-1 data; the sweep, ``benchmarks/sweep_eadrl_defaults.py``, went with it and is in the git
     history); ``function_learning_classic_fraction`` 0.5 is an even mix, unmeasured; the partition mode, by
-    ``benchmarks/classic_states.py``. The study of RESULTS.md ("Training stability") ablates the classic share and
-    stage 1 under the comparison protocol.
+    ``benchmarks/classic_states.py``. The study of RESULTS.md ("Training stability") ablates the stage-2 classic
+    share (on Pendulum it does not steady training) and the hand-off (on the sea it does not help).
 
     **Observation normalisation.** The classifier works on the observations the env emits; under ``VecNormalize``
     stage 1 un-normalises the policy's inputs with the env's statistics, and a saved model keeps a copy of them so
