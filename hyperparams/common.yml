@@ -28,7 +28,7 @@ eadrl/RoadBends-v0:
   <<: *default
   eval_every: 2000
   eval_episodes: 5
-eadrl/RoadAdverse-v0:  # evaluation episodes run on TraCI and take ~10 s each: fewer evaluations
+eadrl/RoadAdverse-v0:  # evaluation episodes take ~1,000 steps (~5 s each on libsumo): fewer evaluations
   <<: *default
   eval_every: 3000
   eval_episodes: 5

@@ -4,7 +4,9 @@
   runs the same fixed evaluation episodes (deterministic actions, seeds from
   :data:`~eadrl.evaluation.suites.VALIDATION_SEED_BASE`, never a suite's) and their returns go to the SB3 logger
   (``eval/mean_return``, ``eval/success_rate``, ``eval/collision_rate``: TensorBoard when the model logs there)
-  and to ``evaluations.csv`` in the run folder, one row per evaluation episode.
+  and to ``evaluations.csv`` in the run folder, one row per evaluation episode. With ``in_subprocess`` the
+  episodes run in a child process (:class:`SubprocessEvaluation`), which holds the evaluation env: a road env's
+  libsumo runs one simulation per process, and the training env holds the trainer's.
 * :class:`TrainingEpisodeLog`: every finished training episode (return, length, success, collision) to
   ``training_episodes.csv``, for the paper's own measure (std of training returns per stage).
 
@@ -14,10 +16,16 @@ Both append to their files as they go, so an interrupted run keeps what it measu
 from __future__ import annotations
 
 import csv
+import io
 import math
+import multiprocessing
+import time
+import traceback
+import weakref
 from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -89,28 +97,186 @@ def evaluate_episodes(model: Any, env: gym.Env | ParallelNavigationEnv, seeds: S
     return rows
 
 
-class EvaluationCallback(BaseCallback):
-    """Evaluate the deterministic policy on fixed episodes every ``eval_every`` env steps.
+class EvaluationProcessError(RuntimeError):
+    """The evaluation child process failed (the message holds its traceback) or died."""
 
-    :param make_env: builds the evaluation env (called once, at the start of training)
-    :param seeds: reset seeds of the evaluation episodes
-    :param eval_every: env steps between evaluations (counted in ``model.num_timesteps``)
-    :param path: the ``evaluations.csv`` to append to
+
+def _evaluation_worker(conn: Connection, make_env: Callable[[], gym.Env | ParallelNavigationEnv]) -> None:
+    """The child of :class:`SubprocessEvaluation`: answer each ``(model class, model zip bytes, seeds)`` with
+    ``("rows", rows)`` or ``("error", traceback)`` until ``None`` comes or the parent is gone. The env is built at
+    the first request, and again after one that raised."""
+    import torch
+
+    torch.set_num_threads(1)
+    env: gym.Env | ParallelNavigationEnv | None = None
+    try:
+        while True:
+            try:
+                request = conn.recv()
+            except (EOFError, OSError):  # the parent is gone
+                break
+            if request is None:
+                break
+            reply: tuple[str, Any]
+            try:
+                cls, data, seeds = request
+                if env is None:
+                    env = make_env()
+                model = cls.load(io.BytesIO(data), device="cpu")
+                reply = ("rows", evaluate_episodes(model, env, seeds))
+            except Exception:
+                reply = ("error", traceback.format_exc())
+                if env is not None:  # an env that raised may be mid-episode or broken: the next request builds anew
+                    try:
+                        env.close()
+                    except Exception:
+                        pass
+                    env = None
+            conn.send(reply)
+    finally:
+        if env is not None:
+            env.close()
+        conn.close()
+
+
+def _stop_child(process: multiprocessing.process.BaseProcess, conn: Connection, timeout_s: float) -> None:
+    """Ask the child to end (the ``None`` sentinel), wait ``timeout_s`` seconds, then terminate it, then kill it."""
+    if process.is_alive():
+        try:
+            conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        process.join(timeout_s)
+    if process.is_alive():
+        process.terminate()
+        process.join(timeout_s)
+    if process.is_alive():
+        process.kill()
+        process.join(timeout_s)
+    conn.close()
+
+
+class SubprocessEvaluation:
+    """Evaluation episodes in a child process (``spawn``, daemon) that holds its own evaluation env.
+
+    :meth:`evaluate` sends the model's SB3 save (networks and settings, no replay buffer) to the child, which loads
+    it on the CPU (one torch thread) and runs :func:`evaluate_episodes` on its env (built by ``make_env`` at the
+    first evaluation, and again after an evaluation that raised). A road env on libsumo, which runs one simulation
+    per process, then evaluates on libsumo next to the trainer's simulation.
+
+    :param make_env: builds the evaluation env in the child; must be picklable (a module-level function or a
+        ``functools.partial`` of one, not a lambda)
+    :param timeout_s: longest wait for one evaluation's answer, in seconds (None: no limit; a dead child is
+        noticed within about a second either way)
+    :param close_timeout_s: wait for the child to end at :meth:`close` before terminating it, in seconds
     """
 
     def __init__(
-        self, make_env: Callable[[], gym.Env | ParallelNavigationEnv], seeds: Sequence[int], eval_every: int, path: Path
+        self,
+        make_env: Callable[[], gym.Env | ParallelNavigationEnv],
+        timeout_s: float | None = None,
+        close_timeout_s: float = 10.0,
+    ) -> None:
+        self.timeout_s = timeout_s
+        context = multiprocessing.get_context("spawn")
+        self._conn, child_conn = context.Pipe()
+        self._process = context.Process(
+            target=_evaluation_worker, args=(child_conn, make_env), name="eadrl-evaluation", daemon=True
+        )
+        self._process.start()
+        child_conn.close()
+        self._finalizer = weakref.finalize(self, _stop_child, self._process, self._conn, close_timeout_s)
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id."""
+        return self._process.pid
+
+    def evaluate(self, model: Any, seeds: Sequence[int]) -> list[dict[str, Any]]:
+        """:func:`evaluate_episodes` of the SB3 ``model`` on the child's env for ``seeds``.
+
+        :raises EvaluationProcessError: the evaluation raised in the child (its traceback in the message), the
+            child died or was closed, or no answer came within ``timeout_s``
+        """
+        if not self._finalizer.alive:
+            raise EvaluationProcessError("the evaluation process was closed")
+        buffer = io.BytesIO()
+        model.save(buffer)
+        try:
+            self._conn.send((type(model), buffer.getvalue(), list(seeds)))
+        except (BrokenPipeError, OSError):
+            raise EvaluationProcessError(self._died()) from None
+        started = time.monotonic()
+        while not self._conn.poll(1.0):
+            if not self._process.is_alive() and not self._conn.poll(0):
+                raise EvaluationProcessError(self._died())
+            if self.timeout_s is not None and time.monotonic() - started > self.timeout_s:
+                self.close()
+                raise EvaluationProcessError(
+                    f"the evaluation process gave no answer within {self.timeout_s:g} s; it was stopped"
+                )
+        try:
+            kind, payload = self._conn.recv()
+        except (EOFError, OSError):
+            raise EvaluationProcessError(self._died()) from None
+        if kind == "error":
+            raise EvaluationProcessError(f"the evaluation in the child process (pid {self.pid}) raised:\n{payload}")
+        return list(payload)
+
+    def _died(self) -> str:
+        self._process.join(1.0)
+        return (
+            f"the evaluation process (pid {self.pid}) died (exit code {self._process.exitcode}) without an answer: "
+            "killed, out of memory, or a crash in its env (e.g. SUMO's)"
+        )
+
+    def close(self) -> None:
+        """Stop the child (idempotent): the sentinel, then terminate after ``close_timeout_s``."""
+        self._finalizer()
+
+    def __enter__(self) -> SubprocessEvaluation:
+        return self
+
+    def __exit__(self, *exc: object) -> Literal[False]:
+        self.close()
+        return False
+
+
+class EvaluationCallback(BaseCallback):
+    """Evaluate the deterministic policy on fixed episodes every ``eval_every`` env steps.
+
+    :param make_env: builds the evaluation env (called once, at the start of training; in the child process with
+        ``in_subprocess``, where it must be picklable: e.g. a ``functools.partial``, not a lambda)
+    :param seeds: reset seeds of the evaluation episodes
+    :param eval_every: env steps between evaluations (counted in ``model.num_timesteps``)
+    :param path: the ``evaluations.csv`` to append to
+    :param in_subprocess: run the episodes in a :class:`SubprocessEvaluation` child process (the model must be an
+        SB3 model: it travels as its save)
+    """
+
+    def __init__(
+        self,
+        make_env: Callable[[], gym.Env | ParallelNavigationEnv],
+        seeds: Sequence[int],
+        eval_every: int,
+        path: Path,
+        in_subprocess: bool = False,
     ) -> None:
         super().__init__()
         if eval_every < 1 or not seeds:
             raise ValueError(f"eval_every must be positive and seeds non-empty, got {eval_every} and {list(seeds)}")
         self.make_env, self.seeds, self.eval_every = make_env, list(seeds), eval_every
+        self.in_subprocess = in_subprocess
         self.log = _CsvLog(path, EVALUATION_COLUMNS)
         self.env: gym.Env | ParallelNavigationEnv | None = None
+        self.subprocess: SubprocessEvaluation | None = None
         self._next_step = 0
 
     def _on_training_start(self) -> None:
-        self.env = self.make_env()
+        if self.in_subprocess:
+            self.subprocess = SubprocessEvaluation(self.make_env)
+        else:
+            self.env = self.make_env()
         # Continuing a run: the next evaluation is the next multiple of eval_every.
         self._next_step = -(-self.num_timesteps // self.eval_every) * self.eval_every
         if self.num_timesteps == 0:
@@ -123,11 +289,13 @@ class EvaluationCallback(BaseCallback):
 
     def evaluate(self) -> list[dict[str, Any]]:
         """Run the evaluation episodes now, log and append them."""
-        assert self.env is not None, "evaluate() before training started"
+        if self.subprocess is not None:
+            episodes = self.subprocess.evaluate(self.model, self.seeds)
+        else:
+            assert self.env is not None, "evaluate() before training started"
+            episodes = evaluate_episodes(self.model, self.env, self.seeds)
         stage = getattr(self.model, "stage", None)
-        rows = [
-            {"step": self.num_timesteps, "stage": stage, **row} for row in evaluate_episodes(self.model, self.env, self.seeds)
-        ]
+        rows = [{"step": self.num_timesteps, "stage": stage, **row} for row in episodes]
         self.log.append(rows)
         self.logger.record("eval/mean_return", float(np.mean([r["return"] for r in rows])))
         for name in ("success", "collision"):
@@ -141,6 +309,9 @@ class EvaluationCallback(BaseCallback):
         if self.env is not None:
             self.env.close()
             self.env = None
+        if self.subprocess is not None:
+            self.subprocess.close()
+            self.subprocess = None
 
 
 class TrainingEpisodeLog(BaseCallback):

@@ -12,6 +12,7 @@ Jobs run in local processes (``backend="local"``) or as Ray tasks (``backend="ra
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -197,10 +198,11 @@ def make_training_env(name: str, n_vessels: int = 5, config: Mapping[str, Any] |
 
 
 def make_evaluation_env(name: str, n_vessels: int = 5, config: Mapping[str, Any] | None = None) -> Any:
-    """The protocol's evaluation env of training env ``name``: the same env, on SUMO's TraCI backend for the road
-    (libsumo runs one simulation per process, and the training env holds it)."""
-    road = {"backend": "traci"} if name.startswith("eadrl/Road") else {}
-    return make_env(name, n_vessels, {**road, **(config or {})})
+    """The protocol's evaluation env of training env ``name``: the same env with the same settings, the road's on
+    its default backend, libsumo, the SUMO it trains on. libsumo runs one simulation per process and the training
+    env holds the trainer's, so :func:`run_job` builds a road env's evaluation env in a child process
+    (:class:`~eadrl.evaluation.callback.SubprocessEvaluation`)."""
+    return make_env(name, n_vessels, config)
 
 
 def build_model(algorithm: str, env: Any, settings: Mapping[str, Any], seed: int, verbose: int = 0) -> Any:
@@ -282,9 +284,10 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
     model.set_logger(configure(str(run_dir), ["csv", "tensorboard"]))
     callbacks = [
         EvaluationCallback(
-            lambda: make_evaluation_env(job.env, job.n_vessels, job.env_config), seeds,
+            functools.partial(make_evaluation_env, job.env, job.n_vessels, job.env_config), seeds,
             int(settings.get("eval_every", 1000)),
             run_dir / "evaluations.csv",
+            in_subprocess=world_of(job.env) == "road",  # libsumo: one simulation per process, the trainer's here
         ),
         TrainingEpisodeLog(run_dir / "training_episodes.csv"),
     ]  # fmt: skip

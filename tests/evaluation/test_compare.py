@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -11,15 +14,20 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from stable_baselines3 import TD3
+from stable_baselines3.common.callbacks import CallbackList
 
 from eadrl.algorithms import ALGORITHMS
+from eadrl.envs.road.simulation import SumoInstanceError
 from eadrl.evaluation import compare
-from eadrl.evaluation.callback import EvaluationCallback, evaluate_episodes
+from eadrl.evaluation.callback import EvaluationCallback, EvaluationProcessError, SubprocessEvaluation, evaluate_episodes
 from eadrl.evaluation.compare import (
     SHARED_SETTINGS,
     build_model,
     compare_jobs,
     load_hyperparams,
+    make_evaluation_env,
+    make_training_env,
     parse_overrides,
     parse_seeds,
     stability_table,
@@ -151,3 +159,57 @@ def test_a_labelled_variant_gets_its_own_run_folders_and_env_config(tmp_path: Pa
         compare_jobs(["EADRL", "TD3"], "Pendulum-v1", [0], 100, tmp_path, label="x")
     with pytest.raises(ValueError, match="--label must be a folder name"):
         compare_jobs(["TD3"], "Pendulum-v1", [0], 100, tmp_path, label="../up")
+
+
+def test_an_evaluation_in_a_child_process_logs_the_rows_of_one_in_process(tmp_path: Path) -> None:
+    # Two callbacks on one training run, one evaluating in-process and one in a child: the same CSV rows.
+    model = TD3("MlpPolicy", gym.make("Pendulum-v1"), learning_starts=40, policy_kwargs={"net_arch": [16, 16]}, seed=0)
+    make = functools.partial(make_evaluation_env, "Pendulum-v1")
+    seeds = [2_000_000, 2_000_001]
+    here = EvaluationCallback(make, seeds, 50, tmp_path / "here.csv")
+    child = EvaluationCallback(make, seeds, 50, tmp_path / "child.csv", in_subprocess=True)
+    model.learn(100, callback=CallbackList([here, child]))
+    rows = (tmp_path / "child.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 * len(seeds)  # the header, evaluations at steps 0, 50 and 100
+    assert rows == (tmp_path / "here.csv").read_text().splitlines()
+    assert child.subprocess is None  # closed at the training's end
+
+
+def test_a_road_env_evaluates_on_libsumo_in_a_child_while_the_parent_holds_libsumo() -> None:
+    config = {"duration_s": 2.0}  # 20 steps of 0.1 s
+    train_env = make_training_env("eadrl/RoadHighway-v0", config=config)
+    evaluation = SubprocessEvaluation(functools.partial(make_evaluation_env, "eadrl/RoadHighway-v0", 5, config))
+    try:
+        train_env.reset(seed=0)  # the parent's libsumo simulation
+        model = TD3("MlpPolicy", train_env, policy_kwargs={"net_arch": [8]}, seed=0)
+        second = make_evaluation_env("eadrl/RoadHighway-v0", 5, config)
+        with pytest.raises(SumoInstanceError, match="already open in this process"):
+            evaluate_episodes(model, second, [2_000_000])  # what the child process is for
+        second.close()
+        [row] = evaluation.evaluate(model, [2_000_000])
+        assert row["seed"] == 2_000_000 and 0 < row["length_steps"] <= 20 and row["collision"] in (0.0, 1.0)
+        train_env.step(train_env.action_space.sample())  # the parent's simulation is untouched
+    finally:
+        evaluation.close()
+        train_env.close()
+
+
+def test_a_failing_or_dead_evaluation_child_raises_in_the_parent() -> None:
+    model = TD3("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8]}, seed=0)
+    with SubprocessEvaluation(functools.partial(make_evaluation_env, "eadrl/NoSuchEnv-v0")) as evaluation:
+        with pytest.raises(EvaluationProcessError, match=r"(?s)raised:\nTraceback.*ValueError: --env: unknown env 'eadrl/No"):
+            evaluation.evaluate(model, [2_000_000])
+    make = functools.partial(make_evaluation_env, "Pendulum-v1")
+    evaluation = SubprocessEvaluation(make)
+    try:
+        with pytest.raises(EvaluationProcessError, match=r"(?s)raised:\nTraceback.*Seed must be"):
+            evaluation.evaluate(model, [-1])
+        assert evaluation.evaluate(model, [2_000_000]) == evaluate_episodes(model, make(), [2_000_000])  # goes on
+        assert evaluation.pid is not None
+        os.kill(evaluation.pid, signal.SIGKILL)
+        with pytest.raises(EvaluationProcessError, match=r"died \(exit code -9\) without an answer"):
+            evaluation.evaluate(model, [2_000_000])
+    finally:
+        evaluation.close()
+    with pytest.raises(EvaluationProcessError, match="was closed"):
+        evaluation.evaluate(model, [2_000_000])
