@@ -120,3 +120,24 @@ class ActionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._obs = obs
         return obs, reward, terminated, truncated, info
+
+
+class ManoeuvreBanditEnv(gym.Env[np.ndarray, np.ndarray]):
+    """One-step episodes from the observation (0,); reward -(a - 0.3)^2; manoeuvres at -0.9, 0 and 0.9.
+
+    The best manoeuvre (0) is not the best continuous action (0.3).
+    """
+
+    observation_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+    action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+    def __init__(self) -> None:
+        self.classic_manoeuvres = ClassicManoeuvres(("port", "hold", "starboard"), np.array([[-0.9], [0.0], [0.9]]))
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        return np.zeros(1, dtype=np.float32), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = float(np.asarray(action).reshape(-1)[0])
+        return np.zeros(1, dtype=np.float32), -((a - 0.3) ** 2), True, False, {}

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from eadrl.algorithms import DRL, EADRL
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv
-from tests.algorithms.envs import ActionRecorder, ManoeuvringEnv, PartitionedEnv
+from tests.algorithms.envs import ActionRecorder, ManoeuvreBanditEnv, ManoeuvringEnv, PartitionedEnv, RiskCountEnv
 from tests.envs.common.test_vec_env import ToyLineParallelEnv
 
 TINY: dict[str, Any] = {
@@ -364,3 +364,55 @@ def test_gradual_handoff_hands_the_actions_over_to_td3() -> None:
     assert early > 0.6 and late < 0.4 and on_grid[520:].mean() < 0.1  # probability 1 - t/400 after the switch
     shares = [row["eadrl/classic_share"] for row in output.rows]
     assert shares[0] == 0.5 and shares[-1] == pytest.approx(0.1) and any(0.1 < x < 0.5 for x in shares)
+
+
+def record_target_actions(model: EADRL) -> list[np.ndarray]:
+    """The (scaled) actions the target critic is evaluated at, one array per update."""
+    actions: list[np.ndarray] = []
+    model.critic_target.register_forward_pre_hook(lambda _, args: actions.append(args[1].numpy().ravel()))
+    return actions
+
+
+@pytest.mark.parametrize(("update", "on_classic"), [("classic", True), ("td3", False)])
+def test_stage_one_bootstraps_on_classic_actions_only(update: str, on_classic: bool) -> None:
+    points = np.array([-1.5, 0.0, 0.6]) / 2.0  # ManoeuvringEnv's manoeuvres in the scaled box [-1, 1]
+    model = tiny_eadrl(ManoeuvringEnv(), max_function_learning_steps=10_000, function_learning_update=update)
+    bootstrapped = record_target_actions(model)
+    model.learn(200)
+    actions = np.concatenate(bootstrapped)
+    assert len(actions) == (200 - 20) * 16  # one target batch per update after learning_starts
+    assert np.isclose(actions[:, None], points[None, :], atol=1e-6).any(axis=1).all() == on_classic
+
+
+def test_stage_one_actor_learns_the_best_classic_action() -> None:
+    """Where the best manoeuvre (0) is not the best continuous action (0.3), stage 1's actor learns the manoeuvre
+    (TD3's update leaves it at 0.09 with this seed)."""
+    model = tiny_eadrl(ManoeuvreBanditEnv(), max_function_learning_steps=10_000)
+    model.learn(600)
+    assert float(model.actor(th.zeros(1, 1)).item()) == pytest.approx(0.0, abs=0.02)
+    assert model.predict(np.zeros(1, dtype=np.float32), deterministic=True)[0][0] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize(("switch", "release_steps"), [(200, 400), (300, None)])  # None: as long as stage 1
+def test_actor_release_blends_the_actor_loss_from_the_classic_regression_to_td3(
+    switch: int, release_steps: int | None
+) -> None:
+    """Rewards +1 (Q > 0): the regression loss is >= 0, the normalised TD3 term -Q/mean|Q| is -1, TD3's -Q < -1.
+    After the switch the critic bootstraps on unsnapped actions."""
+    model = tiny_eadrl(RiskCountEnv(), max_function_learning_steps=switch, actor_release_steps=release_steps, policy_delay=1)
+    bootstrapped = record_target_actions(model)
+    output = capture_logs(model)
+    model.learn(900, log_interval=1)
+    grid = np.linspace(-1.0, 1.0, 5)
+    after_switch = np.concatenate(bootstrapped[switch - 20 :])
+    assert not np.isclose(after_switch[:, None], grid[None, :], atol=1e-6).any(axis=1).all()
+    steps = release_steps or switch
+    losses = [(row["time/total_timesteps"], row["train/actor_loss"]) for row in output.rows if "train/actor_loss" in row]
+    stage_one = [loss for step, loss in losses if step <= switch]
+    release = [(step, loss) for step, loss in losses if switch + 10 <= step <= switch + steps]
+    after = [loss for step, loss in losses if step > switch + steps + 10]
+    assert stage_one and min(stage_one) >= 0.0
+    for step, loss in release:  # (1 - p) * regression - p * mean(Q) / mean|Q| >= -p, p = (step - switch) / steps
+        assert loss >= -(step - switch) / steps - 1e-6, (step, loss)
+    assert max(loss for step, loss in release if step >= switch + steps - 20) < -0.8  # p near 1: the TD3 term's -1
+    assert after and max(after) < -1.0

@@ -6,10 +6,10 @@ doi 10.1038/s44172-024-00182-8. The original code (Zenodo 10.5281/zenodo.8285875
 detail the paper leaves open is marked "our choice" below.
 
 The class follows the way SB3's DDPG builds on TD3: the parent constructor runs with ``_init_setup_model=False``,
-TD3's ``train()``, policies, target networks and save format are reused, and EADRL only overrides the rollout
-hooks (``_sample_action``, ``_store_transition``, ``_on_step``, ``_setup_learn``), wraps ``train`` and
-``dump_logs`` for bookkeeping and makes ``predict`` stage-aware. The private hooks' signatures are pinned by
-``tests/algorithms/test_sb3_contract.py``.
+TD3's policies, target networks, save format and ``train()`` (stage 2) are reused; EADRL overrides the rollout
+hooks (``_sample_action``, ``_store_transition``, ``_on_step``, ``_setup_learn``), gives stage 1 its own update on
+the classic actions, wraps ``train`` and ``dump_logs`` for bookkeeping and makes ``predict`` stage-aware. The
+private hooks' signatures are pinned by ``tests/algorithms/test_sb3_contract.py``.
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import polyak_update
+from torch.nn import functional as F
 
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.algorithms.common.classifier import ObservedBehaviourClassifier, declared_manoeuvres, declared_partition
@@ -43,6 +45,8 @@ StatePartitionMode = Literal["auto", "declared", "refined", "learned"]
 _STATE_PARTITION_MODES = ("auto", "declared", "refined", "learned")
 ClassicActionMode = Literal["auto", "declared", "grid"]
 _CLASSIC_ACTION_MODES = ("auto", "declared", "grid")
+FunctionLearningUpdate = Literal["classic", "td3"]
+_FUNCTION_LEARNING_UPDATES = ("classic", "td3")
 
 #: the reason ``EADRL.switch_reason`` gives for each way the function learning stage can end
 SWITCH_REASONS = {
@@ -108,6 +112,17 @@ class EADRL(DRL):
     so the networks know raw observations at the switch. ``predict`` returns the classic action of the
     observation's classic state (what the agent executes).
 
+    **Stage-1 update** (our choice; ``function_learning_update="classic"``). Stage 1's data hold the classic
+    actions only, so TD3's own update would bootstrap on, and climb the critic towards, actions the critic never
+    saw (on the sea the stage-1 critic loss rose from ~10 to ~200 and the policy collapsed at the switch, RESULTS.md
+    "Training stability"). Instead the critic bootstraps on the target actor's noisy action snapped to the nearest
+    classic action (the action stage 1 would execute), with TD3's twin-critic minimum, and the actor regresses onto
+    the classic action its first critic values most in each batch state; ``"td3"`` keeps TD3's update (the study's
+    first runs). Over the ``actor_release_steps`` after the switch the critic takes TD3's targets (stage 2 executes
+    continuous actions) and the actor's loss moves linearly from that regression to TD3's (normalised by the batch's
+    mean |Q|, as in TD3+BC, Fujimoto & Gu 2021), so that the actor leaves the manoeuvres only as fast as the critic
+    learns the actions around them; then TD3's update takes over.
+
     **Elastic switch** (our rule; the paper gives none). Stage 1 is cut into windows of ``switch_window_steps``
     steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool's number
     of distinct pairs grew by at most ``pool_growth_tolerance`` (relative) during the window and the mean critic
@@ -170,6 +185,10 @@ class EADRL(DRL):
     :param function_learning_classic_fraction: share of classic views in the stage-1 batches
     :param classic_mix_fraction: share of classic views in the stage-2 batches
     :param handoff_steps: length of the gradual hand-off after the switch [env steps] (0: a hard switch)
+    :param actor_release_steps: steps after the switch over which the actor's loss moves from the best classic
+        action to TD3's [env steps] (0: TD3's at once; None: as many as stage 1 lasted)
+    :param function_learning_update: stage 1's update, ``"classic"`` (targets and actor on the classic actions) or
+        ``"td3"`` (TD3's)
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -211,6 +230,8 @@ class EADRL(DRL):
         function_learning_classic_fraction: float = 0.5,
         classic_mix_fraction: float = 0.1,
         handoff_steps: int = 0,
+        actor_release_steps: int | None = None,
+        function_learning_update: FunctionLearningUpdate = "classic",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -231,14 +252,19 @@ class EADRL(DRL):
             raise ValueError(f"state_partition must be one of {_STATE_PARTITION_MODES}, got {state_partition!r}")
         if classic_actions not in _CLASSIC_ACTION_MODES:
             raise ValueError(f"classic_actions must be one of {_CLASSIC_ACTION_MODES}, got {classic_actions!r}")
+        if function_learning_update not in _FUNCTION_LEARNING_UPDATES:
+            raise ValueError(
+                f"function_learning_update must be one of {_FUNCTION_LEARNING_UPDATES}, got {function_learning_update!r}"
+            )
         for name, value in [
             ("min_function_learning_steps", min_function_learning_steps),
             ("max_function_learning_steps", max_function_learning_steps),
             ("switch_window_steps", switch_window_steps),
             ("handoff_steps", handoff_steps),
+            ("actor_release_steps", actor_release_steps),
             ("max_classic_states", max_classic_states),
         ]:
-            if value is None and name == "max_function_learning_steps":
+            if value is None and name in ("max_function_learning_steps", "actor_release_steps"):
                 continue
             smallest = 1 if name in ("switch_window_steps", "max_classic_states") else 0
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < smallest:
@@ -299,6 +325,8 @@ class EADRL(DRL):
         self.function_learning_classic_fraction = float(function_learning_classic_fraction)
         self.classic_mix_fraction = float(classic_mix_fraction)
         self.handoff_steps = int(handoff_steps)
+        self.actor_release_steps = None if actor_release_steps is None else int(actor_release_steps)
+        self.function_learning_update: FunctionLearningUpdate = function_learning_update
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
@@ -565,7 +593,14 @@ class EADRL(DRL):
         pool.classic_fraction = self.classic_share
         pool.set_classic_tables(self.classifier.states.states, self.classifier.actions.points)
         updates_before = self._n_updates
-        super().train(gradient_steps, batch_size)
+        release = 0.0 if stage == 1 else 1.0
+        release_steps = self.switch_step if self.actor_release_steps is None else self.actor_release_steps
+        if stage == 2 and release_steps:
+            release = (self.num_timesteps - cast(int, self.switch_step)) / release_steps
+        if self.function_learning_update == "classic" and release < 1.0:
+            self._train_on_classic_actions(gradient_steps, batch_size, release)
+        else:
+            super().train(gradient_steps, batch_size)
         prefix = "function_learning" if stage == 1 else "optimisation_learning"
         critic_loss = float(self.logger.name_to_value["train/critic_loss"])
         self.logger.record_mean(f"{prefix}/critic_loss", critic_loss)
@@ -574,6 +609,58 @@ class EADRL(DRL):
         if stage == 1:
             self._window_loss_sum += critic_loss
             self._window_loss_count += 1
+
+    def _train_on_classic_actions(self, gradient_steps: int, batch_size: int, release: float) -> None:
+        """TD3's update with the actor regressing onto the best classic action: in stage 1 (``release`` 0) with the
+        critic bootstrapping on snapped actions, after the switch blended with TD3's actor loss by ``release`` in
+        [0, 1) (see the class docstring)."""
+        assert self.classifier is not None
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        points = th.as_tensor(self.classifier.actions.points, device=self.device)  # (M, A), scaled
+        actor_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data = self.pool.sample(batch_size, env=self._vec_normalize_env)
+            with th.no_grad():
+                noise = th.randn_like(data.actions).mul_(self.target_policy_noise)
+                noisy = self.actor_target(data.next_observations) + noise.clamp(
+                    -self.target_noise_clip, self.target_noise_clip
+                )
+                next_actions = noisy.clamp(-1.0, 1.0)
+                if self.stage == 1:
+                    next_actions = points[th.cdist(next_actions, points).argmin(dim=1)]
+                next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1).min(dim=1, keepdim=True)[0]
+                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
+            critic_loss = sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
+            assert isinstance(critic_loss, th.Tensor)
+            critic_losses.append(critic_loss.item())
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+            if self._n_updates % self.policy_delay == 0:
+                with th.no_grad():
+                    n, m = len(data.observations), len(points)
+                    q_each = self.critic.q1_forward(data.observations.repeat_interleave(m, dim=0), points.repeat(n, 1))
+                    best = points[q_each.view(n, m).argmax(dim=1)]
+                actions = self.actor(data.observations)
+                actor_loss = F.mse_loss(actions, best)
+                if release > 0.0:
+                    q_policy = self.critic.q1_forward(data.observations, actions)
+                    q_policy = q_policy / q_policy.abs().mean().detach().clamp_min(1e-6)
+                    actor_loss = (1.0 - release) * actor_loss - release * q_policy.mean()
+                actor_losses.append(actor_loss.item())
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+                self.actor.optimizer.step()
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
+                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        if actor_losses:
+            self.logger.record("train/actor_loss", np.mean(actor_losses))
+        self.logger.record("train/critic_loss", np.mean(critic_losses))
 
     def _reset_switch_window(self) -> None:
         self._window_start_step = getattr(self, "num_timesteps", 0)
