@@ -113,15 +113,16 @@ class EADRL(DRL):
     observation's classic state (what the agent executes).
 
     **Stage-1 update** (our choice; ``function_learning_update="classic"``). Stage 1's data hold the classic
-    actions only, so TD3's own update would bootstrap on, and climb the critic towards, actions the critic never
-    saw (on the sea the stage-1 critic loss rose from ~10 to ~200 and the policy collapsed at the switch, RESULTS.md
-    "Training stability"). Instead the critic bootstraps on the target actor's noisy action snapped to the nearest
+    actions only, so TD3's own update bootstraps on, and climbs the critic towards, actions the critic never saw
+    (extrapolation error; on the sea one stage-1 run's critic loss rose to ~290, RESULTS.md "Training
+    stability"). Instead the critic bootstraps on the target actor's noisy action snapped to the nearest
     classic action (the action stage 1 would execute), with TD3's twin-critic minimum, and the actor regresses onto
     the classic action its first critic values most in each batch state; ``"td3"`` keeps TD3's update (the study's
     first runs). Over the ``actor_release_steps`` after the switch the critic takes TD3's targets (stage 2 executes
     continuous actions) and the actor's loss moves linearly from that regression to TD3's (normalised by the batch's
     mean |Q|, as in TD3+BC, Fujimoto & Gu 2021), so that the actor leaves the manoeuvres only as fast as the critic
-    learns the actions around them; then TD3's update takes over.
+    learns the actions around them; then TD3's update takes over. (With ``actor_release_steps=0`` the evaluated sea
+    policy of seed 0 fell from ~100 to ~15 within 3,000 steps of the switch, RESULTS.md.)
 
     **Elastic switch** (our rule; the paper gives none). Stage 1 is cut into windows of ``switch_window_steps``
     steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool's number
@@ -144,8 +145,9 @@ class EADRL(DRL):
     ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
     pair, no raw stage-1 data; the sweep, ``benchmarks/sweep_eadrl_defaults.py``, went with it and is in the git
     history); ``function_learning_classic_fraction`` 0.5 is an even mix, unmeasured; the partition mode, by
-    ``benchmarks/classic_states.py``. The study of RESULTS.md ("Training stability") ablates the stage-2 classic
-    share (on Pendulum it does not steady training) and the hand-off (on the sea it does not help).
+    ``benchmarks/classic_states.py``; ``actor_release_steps`` None (as long as stage 1) from training runs on the
+    sea's seed 0 with the protocol's validation episodes (never a suite's). The study of RESULTS.md ("Training
+    stability") ablates the stage-1 update, the stage-2 classic share, stage 1 itself and the hand-off.
 
     **Observation normalisation.** The classifier works on the observations the env emits; under ``VecNormalize``
     stage 1 un-normalises the policy's inputs with the env's statistics, and a saved model keeps a copy of them so
