@@ -121,11 +121,11 @@ class _TaskEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         rewards = contributions.sum(axis=1)
         outcomes = self.task.outcomes()
         self.book.record(rewards, outcomes)
-        self._last_contributions = contributions
+        self._last_contributions = contributions.tolist()
         return rewards, active, outcomes
 
     def _terms(self, agent: int) -> dict[str, float]:
-        return dict(zip(self.task.reward_term_names, self._last_contributions[agent].tolist(), strict=True))
+        return dict(zip(self.task.reward_term_names, self._last_contributions[agent], strict=True))
 
     def render(self) -> NDArray[np.uint8] | None:
         return self.task.render_rgb() if self.render_mode == "rgb_array" else None
@@ -225,9 +225,10 @@ class JointNavigationEnv(_TaskEnv):
         obs = self.task.layout.normalise(self.task.observe())
         self._last_obs[active] = obs[active]
         rows = self.task.trace_rows()
+        reward_values = rewards.tolist()
         info: dict[str, Any] = {
             "reward_terms": {name: self._terms(i) for i, name in enumerate(self.task.agent_names) if active[i]},
-            "trace": [{**rows[i], "reward": float(rewards[i])} for i in np.flatnonzero(active)],
+            "trace": [{**rows[i], "reward": reward_values[i]} for i in np.flatnonzero(active).tolist()],
         }
         done = not self.book.active.any()
         terminated = truncated = False

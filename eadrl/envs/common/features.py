@@ -77,7 +77,9 @@ class ObservationLayout:
 
     def normalise(self, raw: NDArray[np.float64]) -> NDArray[np.float32]:
         """Map raw values (..., D) to [-1, 1], clipping values outside the declared range."""
-        scaled = (raw - self.low) * self.scale - 1.0
+        scaled = raw - self.low
+        scaled *= self.scale
+        scaled -= 1.0
         return np.minimum(np.maximum(scaled, -1.0, out=scaled), 1.0, out=scaled).astype(np.float32)
 
     def denormalise(self, normalised: NDArray[np.floating]) -> NDArray[np.float64]:

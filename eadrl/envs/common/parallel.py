@@ -86,11 +86,8 @@ class ParallelNavigationEnv(ParallelEnv):
         if missing:
             raise ValueError(f"no action for active agent(s) {missing}")
         names = self.task.agent_names
-        action_array = np.zeros((len(names), self._action_space.shape[0]))
-        for i, name in enumerate(names):
-            if self.book.active[i]:
-                action_array[i] = validate_actions(actions[name], self._action_space.shape)
         active = self.book.active.copy()
+        action_array = self._actions(actions, names, active)
         self.task.step(action_array, active)
         contributions = self.task.weighted_rewards(self.task.reward_terms())
         rewards = contributions.sum(axis=1)
@@ -98,17 +95,18 @@ class ParallelNavigationEnv(ParallelEnv):
         self.book.record(rewards, outcomes)
         obs = self.task.layout.normalise(self.task.observe())
         rows = self.task.trace_rows()
+        term_names, term_rows, reward_values = self.task.reward_term_names, contributions.tolist(), rewards.tolist()
         out_obs, out_rew, out_term, out_trunc, out_info = {}, {}, {}, {}, {}
         for i in np.flatnonzero(active).tolist():
             name = names[i]
             reason = outcomes[i]
             out_obs[name] = obs[i]
-            out_rew[name] = float(rewards[i])
+            out_rew[name] = reward_values[i]
             out_term[name] = reason is not None and reason not in TRUNCATION_REASONS
             out_trunc[name] = reason in TRUNCATION_REASONS
             info: dict[str, Any] = {
-                "reward_terms": dict(zip(self.task.reward_term_names, contributions[i].tolist(), strict=True)),
-                "trace": {**rows[i], "reward": float(rewards[i])},
+                "reward_terms": dict(zip(term_names, term_rows[i], strict=True)),
+                "trace": {**rows[i], "reward": reward_values[i]},
             }
             if reason is not None:
                 info["termination_reason"] = reason
@@ -116,6 +114,26 @@ class ParallelNavigationEnv(ParallelEnv):
             out_info[name] = info
         self.agents = [names[i] for i in np.flatnonzero(self.book.active)]
         return out_obs, out_rew, out_term, out_trunc, out_info
+
+    def _actions(self, actions: Mapping[str, Any], names: tuple[str, ...], active: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """(n_agents, action_dim) validated actions, zero rows for finished agents (all agents' in one array operation
+        when they come as same-shape finite values; else one by one, which names the bad one)."""
+        shape = self._action_space.shape
+        action_array = np.zeros((len(names), shape[0]))
+        indices = np.flatnonzero(active).tolist()
+        try:
+            stacked = np.array([actions[names[i]] for i in indices], dtype=np.float64)
+        except (TypeError, ValueError):  # ragged or not numbers
+            stacked = None
+        if stacked is not None and stacked.shape == (len(indices), *shape):
+            with np.errstate(invalid="ignore", over="ignore"):
+                finite = np.isfinite(stacked.sum())
+            if finite or np.isfinite(stacked).all():
+                action_array[indices] = np.minimum(np.maximum(stacked, -1.0), 1.0)
+                return action_array
+        for i in indices:
+            action_array[i] = validate_actions(actions[names[i]], shape)
+        return action_array
 
     def render(self) -> NDArray[np.uint8] | None:
         return self.task.render_rgb() if self.render_mode == "rgb_array" else None

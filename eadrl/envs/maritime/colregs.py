@@ -209,8 +209,26 @@ def classify_encounters(
     :return: (N, N) int array of :class:`Encounter` values
     """
     positions_and_velocities, psi = _vessel_arrays(position_m, velocity_m_s, heading_rad)
+    _check_risk(risk, psi.shape[0])
+    return classify_encounters_of(positions_and_velocities, psi, risk, thresholds)
+
+
+def classify_encounters_of(
+    positions_and_velocities: NDArray[np.complex128],
+    heading_rad: NDArray[np.float64],
+    risk: PairwiseRisk,
+    thresholds: ColregsThresholds = ColregsThresholds(),
+) -> NDArray[np.int64]:
+    """:func:`classify_encounters` on prepared operands, without checks (the per-step call of the sea task).
+
+    :param positions_and_velocities: (2, N) complex from :func:`~eadrl.envs.maritime.risk.vessel_arrays`
+    :param heading_rad: (N,) float headings [rad]
+    :param risk: the scene's pairwise risk
+    :param thresholds: sector limits and gate
+    :return: (N, N) int array of :class:`Encounter` values
+    """
+    psi = heading_rad
     n = psi.shape[0]
-    _check_risk(risk, n)
     max_tcpa, max_dcpa, close_range, min_speed, cos_head_on_bearing, cos_abaft_beam, neg_cos_reciprocal = thresholds._operands
     tcpa = risk.tcpa_s
     gate = (tcpa > _ZERO) & (((tcpa <= max_tcpa) & (risk.dcpa_m <= max_dcpa)) | (risk.distance_m <= close_range))
@@ -479,6 +497,19 @@ class ColregsMonitor:
         if enc.shape != (n, n):
             raise ValueError(f"ColregsMonitor.update: expected encounters of shape ({n}, {n}), got {enc.shape}")
         _check_risk(risk, n)
+        return self.update_of(enc, risk, heading, speed, time_s, planned)
+
+    def update_of(
+        self,
+        enc: NDArray[np.int64],
+        risk: PairwiseRisk,
+        heading: NDArray[np.float64],
+        speed: NDArray[np.float64],
+        time_s: float,
+        planned: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """:meth:`update` with arrays of the right shapes and dtypes, unchecked (the per-step call of the sea task)."""
+        n = self.n_vessels
         if not time_s >= self._prev_time_s:
             raise ValueError(f"ColregsMonitor.update: time_s must not decrease, got {time_s} after {self._prev_time_s}")
         tcpa = risk.tcpa_s
@@ -512,6 +543,16 @@ class ColregsMonitor:
         if not any_latched:
             return np.zeros(n)
         return self._score(risk, deviation, returning, speed, float(time_s)).max(axis=1)
+
+    @property
+    def gives_way(self) -> NDArray[np.bool_]:
+        """(N, N) pairs whose latched encounter gives the own ship (row) a give-way role; read-only for callers."""
+        return self._gives_way
+
+    @property
+    def has_give_way_duty(self) -> NDArray[np.bool_]:
+        """(N, 1) vessels with a give-way role latched towards any target; read-only for callers."""
+        return self._has_give_way_duty
 
     def _past_and_clear(self, risk: PairwiseRisk) -> NDArray[np.bool_]:
         """(N, N) pairs whose overtaking ship is finally past and clear, given an opening range (class docstring)."""

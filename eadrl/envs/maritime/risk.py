@@ -263,10 +263,48 @@ def pairwise_risk(
     n = psi.shape[0]
     if np.shape(length_m) != (n,) or np.shape(beam_m) != (n,):
         raise ValueError(f"length_m and beam_m: expected shape ({n},) each, got {np.shape(length_m)} and {np.shape(beam_m)}")
+    return pairwise_risk_of(positions_and_velocities, psi, domain_coefficients(length_m, beam_m), risk_distance_m)
+
+
+def domain_coefficients(
+    length_m: ArrayLike, beam_m: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The ship-domain operands of :func:`pairwise_risk_of` for a scene's (N,) lengths and beams (read-only arrays).
+
+    :raises ValueError: unless lengths and beams are finite and > 0
+    """
+    n = np.shape(length_m)[0]
+    dimensions = np.asarray(length_m, dtype=np.float64).tobytes() + np.asarray(beam_m, dtype=np.float64).tobytes()
+    return _domain_coefficients(dimensions, n)
+
+
+def vessel_arrays(
+    position_m: NDArray[np.float64], velocity_m_s: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """(2, N) complex [positions; velocities] (north + i east) from (N, 2) float arrays, unchecked: the first
+    operand of :func:`pairwise_risk_of` and of :func:`~eadrl.envs.maritime.colregs.classify_encounters_of`."""
+    return np.concatenate((position_m, velocity_m_s)).view(np.complex128).reshape(2, -1)
+
+
+def pairwise_risk_of(
+    positions_and_velocities: NDArray[np.complex128],
+    heading_rad: NDArray[np.float64],
+    domain: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    risk_distance_m: float = DEFAULT_RISK_DISTANCE_M,
+) -> PairwiseRisk:
+    """:func:`pairwise_risk` on prepared operands, without checking shapes (the per-step call of the sea task).
+
+    :param positions_and_velocities: (2, N) complex from :func:`vessel_arrays`
+    :param heading_rad: (N,) float headings [rad]
+    :param domain: :func:`domain_coefficients` of the N vessels
+    :param risk_distance_m: d_R [m], > 0
+    :return: :class:`PairwiseRisk` with (N, N) fields
+    """
     if not 0.0 < risk_distance_m < np.inf:
         raise ValueError(f"risk_distance_m must be finite and > 0, got {risk_distance_m}")
-    dimensions = np.asarray(length_m, dtype=np.float64).tobytes() + np.asarray(beam_m, dtype=np.float64).tobytes()
-    bow_m, inv_ahead_starboard, inv_astern_port = _domain_coefficients(dimensions, n)
+    psi = heading_rad
+    n = psi.shape[0]
+    bow_m, inv_ahead_starboard, inv_astern_port = domain
 
     # Complex plane: north + i east. Multiplying by conj(exp(i psi)) turns a world vector into a ship's
     # body frame (real part ahead, imaginary part to starboard).

@@ -63,7 +63,7 @@ from eadrl.envs.maritime.colregs import (
     ColregsThresholds,
     Encounter,
     Role,
-    classify_encounters,
+    classify_encounters_of,
 )
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics
@@ -71,7 +71,7 @@ from eadrl.envs.maritime.generator import ENCOUNTER_KINDS, EncounterGenerator, G
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.guidance import PathErrors, WaypointPaths
 from eadrl.envs.maritime.imazu import IMAZU_CASE_IDS, imazu_scenario
-from eadrl.envs.maritime.risk import PairwiseRisk, pairwise_risk
+from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_of, vessel_arrays
 from eadrl.envs.maritime.scenario import Scenario
 from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
 
@@ -111,6 +111,8 @@ CLASSIC_SLOW_DOWN_ACTION, CLASSIC_STOP_ACTION = -0.5, -1.0
 _ABSENT_TARGET = np.zeros(len(TARGET_FEATURES))
 _ABSENT_TARGET[[SLOT["clearance_m"], SLOT["dcpa_m"]]] = 1.0  # times the observation range (set per task)
 _ABSENT_TARGET[SLOT["tcpa_s"]] = -600.0
+#: own-ship features at the head of an observation (the target slots follow)
+_N_OWN_FEATURES = 12
 
 
 @dataclass(frozen=True)
@@ -319,12 +321,15 @@ class MaritimeTask(NavigationTask):
                 "speed_change", "m/s", -cfg.max_speed_change_m_s, cfg.max_speed_change_m_s, "change from the cruise speed"
             ),
         )
+        self._cubic_heading_map = cfg.heading_action_map == "cubic"
+        self._max_heading_offset_rad = np.deg2rad(cfg.max_heading_offset_deg)
         self.layout = self._build_layout()
         self.partition = self._build_partition()
         self._manoeuvres = self._build_manoeuvres()
         far = cfg.observation_range_m
         self._absent_scale = np.ones(len(TARGET_FEATURES))
         self._absent_scale[[SLOT["clearance_m"], SLOT["dcpa_m"]]] = far
+        self._absent_target = _ABSENT_TARGET * self._absent_scale
         self.scenario: Scenario | None = None
         if scenario is not None:
             self._agent_names = tuple(scenario.vessels[i].name for i in scenario.controlled_indices)
@@ -379,7 +384,7 @@ class MaritimeTask(NavigationTask):
             Feature("give_way", "1", 0.0, 1.0, "1 while a give-way duty toward this target is latched"),
             Feature("stand_on", "1", 0.0, 1.0, "1 while a stand-on duty toward this target is latched"),
         )
-        assert tuple(f.name for f in slot) == TARGET_FEATURES
+        assert tuple(f.name for f in slot) == TARGET_FEATURES and len(features) == _N_OWN_FEATURES
         for k in range(cfg.n_observed_targets):
             features += [dataclasses.replace(f, name=f"target{k}_{f.name}") for f in slot]
         return ObservationLayout(features)
@@ -437,9 +442,8 @@ class MaritimeTask(NavigationTask):
 
     def heading_offset_rad(self, heading_action: NDArray[np.float64]) -> NDArray[np.float64]:
         """Heading offset from the LOS course for ``a[0]`` values in [-1, 1] (the action map) [rad]."""
-        cfg = self.config
-        shaped = heading_action**3 if cfg.heading_action_map == "cubic" else heading_action
-        return np.deg2rad(cfg.max_heading_offset_deg) * shaped
+        shaped = heading_action**3 if self._cubic_heading_map else heading_action
+        return self._max_heading_offset_rad * shaped
 
     def heading_action(self, offset_rad: NDArray[np.float64]) -> NDArray[np.float64]:
         """``a[0]`` that offsets the LOS course by ``offset_rad`` (the inverse action map), clipped to [-1, 1]."""
@@ -521,6 +525,9 @@ class MaritimeTask(NavigationTask):
         )
         self.dynamics.reset(state)
         self.land = scenario.land
+        # Without land the land distance is the range cap at every step (the observation copies it).
+        self.land_distance_m = np.full(n, cfg.observation_range_m)
+        self._domain = domain_coefficients(self.length_m, self.beam_m)
         self.colregs = ColregsMonitor(n, **self._colregs_settings)
         self.colregs.reset(heading0, self.cruise_m_s)
         self.alive = np.ones(n, dtype=bool)  # vessels in the scene
@@ -554,6 +561,20 @@ class MaritimeTask(NavigationTask):
         # Latch the encounters that exist at the start, so the first observation shows the roles (no penalty yet).
         self.colregs.update(self.encounters, self.risk, heading0, self.cruise_m_s, 0.0, self.errors.path_angle_rad)
         self._abs_cross_track_m = np.abs(self.errors.cross_track_m[self.controlled])
+        # Constant over the episode: per controlled vessel, and the flat (i, j) indices of the hull pairs.
+        ctrl = self.controlled
+        self._ctrl_length_m = self.length_m[ctrl]
+        self._ctrl_cruise_m_s = self.cruise_m_s[ctrl]
+        self._ctrl_top_speed_m_s = self._top_speed_m_s[ctrl]
+        self._arrival_gate_m = cfg.arrival_gate_lengths * self._ctrl_length_m
+        self._off_path_limit_m = cfg.off_path_lengths * self._ctrl_length_m
+        self._planned_step_m = self._ctrl_cruise_m_s * cfg.decision_interval_s
+        self._pair_flat = self._pairs[:, 0] * n + self._pairs[:, 1]
+        self._not_agent = np.ones((n_agents, n), dtype=bool)  # a vessel is never its own target
+        self._not_agent[self._agent_rows, ctrl] = False
+        self._ctrl_rows = ctrl[:, None]
+        self._ctrl_flat = ctrl * n
+        self._all_controlled = bool(np.array_equal(ctrl, np.arange(n)))
         self._departing_s = np.zeros(n_agents)  # how long each vessel has been moving away beyond the limit
         self._goal_dist_prev = self.errors.distance_to_goal_m[self.controlled].copy()
 
@@ -602,12 +623,15 @@ class MaritimeTask(NavigationTask):
     def _sense(self) -> None:
         """Path errors, pairwise risk and COLREGs encounters of the current state (dead vessels masked)."""
         dyn = self.dynamics
-        position = dyn.state[:, 0:2]
+        state = dyn.state
+        position, heading = state[:, 0:2], state[:, 2]
         self.errors: PathErrors = self.paths.update(position)
-        velocity = dyn.velocity_ned_m_s
-        risk = pairwise_risk(position, velocity, dyn.state[:, 2], self.length_m, self.beam_m, self.config.risk_distance_m)
-        dead = ~self.alive
-        if dead.any():
+        # The validated entry points (pairwise_risk, classify_encounters) check what the task builds right.
+        positions_and_velocities = vessel_arrays(position, dyn.velocity_ned_m_s)
+        risk = pairwise_risk_of(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
+        everyone = self.alive.all()
+        if not everyone:
+            dead = ~self.alive
             gone = dead[:, None] | dead[None, :]
             risk = risk._replace(
                 distance_m=np.where(gone, np.inf, risk.distance_m),
@@ -615,13 +639,11 @@ class MaritimeTask(NavigationTask):
                 in_domain=risk.in_domain & ~gone,
             )
         self.risk: PairwiseRisk = risk
-        self.encounters = classify_encounters(position, dyn.state[:, 2], velocity, risk)
-        if dead.any():
-            self.encounters[dead[:, None] | dead[None, :]] = int(Encounter.NONE)
-        far = self.config.observation_range_m
-        self.land_distance_m = (
-            np.full(self.n_vessels, far) if self.land is None else self.land.distance_m(position, max_distance_m=far)
-        )
+        self.encounters = classify_encounters_of(positions_and_velocities, heading, risk)
+        if not everyone:
+            self.encounters[gone] = int(Encounter.NONE)
+        if self.land is not None:
+            self.land_distance_m = self.land.distance_m(position, max_distance_m=self.config.observation_range_m)
 
     def step(self, actions: NDArray[np.float64], active: NDArray[np.bool_]) -> None:
         cfg, dyn = self.config, self.dynamics
@@ -631,21 +653,23 @@ class MaritimeTask(NavigationTask):
         heading_ref = self._script_targets()
         heading_ref[ctrl] = self.errors.los_heading_rad[ctrl] + self.heading_offset_rad(self.last_action[:, 0])
         speed_ref = self.speed_target_m_s.copy()
-        speed_ref[ctrl] = np.clip(
-            self.cruise_m_s[ctrl] + cfg.max_speed_change_m_s * self.last_action[:, 1],
-            cfg.min_speed_m_s,
-            self._top_speed_m_s[ctrl],
+        # np.clip's values, without its Python wrapper
+        speed_ref[ctrl] = np.minimum(
+            np.maximum(self._ctrl_cruise_m_s + cfg.max_speed_change_m_s * self.last_action[:, 1], cfg.min_speed_m_s),
+            self._ctrl_top_speed_m_s,
         )
         moving = self.alive.copy()
-        moving[ctrl[~active]] = False
-        moving[self.replayed] = False
+        if not active.all():
+            moving[ctrl[~active]] = False
+        if self.replayed.size:
+            moving[self.replayed] = False
         dyn.advance(wrap_angle_rad(heading_ref), speed_ref, cfg.decision_interval_s, active=moving)
         self.time_s += cfg.decision_interval_s
         self.step_index += 1
         if self.replayed.size:
             self._place_replayed()
         self._sense()
-        penalties = self.colregs.update(
+        penalties = self.colregs.update_of(
             self.encounters, self.risk, dyn.state[:, 2], dyn.speed_m_s, self.time_s, self.errors.path_angle_rad
         )
         self._resolve_outcomes(active, penalties)
@@ -676,88 +700,114 @@ class MaritimeTask(NavigationTask):
         cfg, dyn = self.config, self.dynamics
         ctrl = self.controlled
         n = self.n_vessels
-        position, heading = dyn.state[:, 0:2], dyn.state[:, 2]
+        position = dyn.state[:, 0:2]
+        risk = self.risk
+        interval = cfg.decision_interval_s
         # Collisions: hull outlines overlapping (broad phase on centre distance).
-        collided = np.zeros(n, dtype=bool)
-        near = self.risk.distance_m[self._pairs[:, 0], self._pairs[:, 1]] < self._touch_distance_m
-        for i, j in self._pairs[near].tolist():  # rare: only hulls within half their summed lengths
-            hull_i = (position[i, 0], position[i, 1]), heading[i], self.length_m[i], self.beam_m[i]
-            hull_j = (position[j, 0], position[j, 1]), heading[j], self.length_m[j], self.beam_m[j]
-            if rectangles_overlap(*hull_i, *hull_j):
-                collided[[i, j]] = True
-        grounded = np.zeros(n, dtype=bool) if self.land is None else self.land.contains(position) & self.alive
+        collided = None
+        near = risk.distance_m.ravel().take(self._pair_flat) < self._touch_distance_m
+        if near.any():
+            heading = dyn.state[:, 2]
+            collided = np.zeros(n, dtype=bool)
+            for i, j in self._pairs[near].tolist():  # rare: only hulls within half their summed lengths
+                hull_i = (position[i, 0], position[i, 1]), heading[i], self.length_m[i], self.beam_m[i]
+                hull_j = (position[j, 0], position[j, 1]), heading[j], self.length_m[j], self.beam_m[j]
+                if rectangles_overlap(*hull_i, *hull_j):
+                    collided[[i, j]] = True
+            if not collided.any():
+                collided = None
+        grounded = None
+        if self.land is not None:
+            grounded = self.land.contains(position) & self.alive
+            if not grounded.any():
+                grounded = None
         errors = self.errors
         goal_dist = errors.distance_to_goal_m[ctrl]
         cross = errors.cross_track_m[ctrl]
-        length = self.length_m[ctrl]
+        abs_cross = np.abs(cross)
+        length = self._ctrl_length_m
         past_goal = errors.past_final_waypoint[ctrl]
-        inside_gate = np.abs(cross) <= cfg.arrival_gate_lengths * length
-        arrived, missed = past_goal & inside_gate, past_goal & ~inside_gate
         # Leaving the path: beyond the limit and still moving away, while the vessel neither has a give-way duty
-        # latched nor a target closing inside its domain (a stand-on vessel's action of Rule 17(b)); once clear
+        # latched nor a target closing inside her domain (a stand-on vessel's action of Rule 17(b)); once clear
         # she must head back, and may take her time doing so.
-        risk = self.risk
         closing = (risk.tcpa_s[ctrl] > 0.0) & (risk.dcpa_m[ctrl] < risk.domain_radius_m[ctrl])
-        giving_way = (ROLE_TABLE[self.colregs.latched[ctrl]] == _GIVE_WAY).any(axis=1)
-        departing = np.abs(cross) > np.maximum(self._abs_cross_track_m, cfg.off_path_lengths * length)
+        giving_way = self.colregs.has_give_way_duty[ctrl, 0]
+        departing = abs_cross > np.maximum(self._abs_cross_track_m, self._off_path_limit_m)
         departing &= ~giving_way & ~closing.any(axis=1)
-        self._departing_s = np.where(departing, self._departing_s + cfg.decision_interval_s, 0.0)
+        self._departing_s = np.where(departing, self._departing_s + interval, 0.0)
         off_path = self._departing_s >= cfg.off_path_grace_s
-        self._abs_cross_track_m = np.abs(cross)
+        self._abs_cross_track_m = abs_cross
         timeout = self.time_s >= self.budget_s - 1e-9
-        outcomes: list[str | None] = []
-        for a, vessel in enumerate(ctrl):
-            reason: str | None = None
-            if active[a]:
-                if collided[vessel]:
-                    reason = "collision"
-                elif grounded[vessel]:
-                    reason = "grounding"
-                elif arrived[a]:
-                    reason = "arrived"
-                elif missed[a]:
-                    reason = "missed_destination"
-                elif off_path[a]:
-                    reason = "off_path"
-                elif timeout:
-                    reason = "timeout"
-            outcomes.append(reason)
+        n_agents = len(ctrl)
+        terms = np.zeros((n_agents, len(self.reward_term_names)))
+        if timeout or collided is not None or grounded is not None or (past_goal | off_path).any():
+            inside_gate = abs_cross <= self._arrival_gate_m
+            arrived, missed = past_goal & inside_gate, past_goal & ~inside_gate
+            outcomes: list[str | None] = []
+            for a, vessel in enumerate(ctrl):
+                reason: str | None = None
+                if active[a]:
+                    if collided is not None and collided[vessel]:
+                        reason = "collision"
+                    elif grounded is not None and grounded[vessel]:
+                        reason = "grounding"
+                    elif arrived[a]:
+                        reason = "arrived"
+                    elif missed[a]:
+                        reason = "missed_destination"
+                    elif off_path[a]:
+                        reason = "off_path"
+                    elif timeout:
+                        reason = "timeout"
+                outcomes.append(reason)
+            for a, reason in enumerate(outcomes):
+                if reason is not None:
+                    self.final_reason[a] = reason
+            # Finished controlled vessels and collided/grounded vessels leave the scene.
+            ended = np.array([r is not None for r in outcomes], dtype=bool)
+            if collided is not None:
+                self.alive &= ~collided
+            if grounded is not None:
+                self.alive &= ~grounded
+            self.alive[ctrl[ended]] = False
+            self.finished |= ended
+            terms[:, TERM["arrival"]] = [r == "arrived" for r in outcomes]
+            terms[:, TERM["collision"]] = [-float(r in ("collision", "grounding")) for r in outcomes]
+            terms[:, TERM["navigation_failure"]] = [-float(r in ("missed_destination", "off_path")) for r in outcomes]
+        else:  # nothing ends: the outcome terms are -0.0, as -float(False) gives
+            outcomes = [None] * n_agents
+            terms[:, TERM["collision"]] = -0.0
+            terms[:, TERM["navigation_failure"]] = -0.0
         self._outcomes = outcomes
-        for a, reason in enumerate(outcomes):
-            if reason is not None:
-                self.final_reason[a] = reason
-        # Finished controlled vessels and collided/grounded vessels leave the scene.
-        ended = np.array([r is not None for r in outcomes], dtype=bool)
-        self.alive &= ~(collided | grounded)
-        self.alive[ctrl[ended]] = False
-        self.finished |= ended
         # Reward terms of the step (unweighted; see the module docstring).
-        progress = (self._goal_dist_prev - goal_dist) / (self.cruise_m_s[ctrl] * cfg.decision_interval_s)
-        self._goal_dist_prev = goal_dist.copy()
+        progress = (self._goal_dist_prev - goal_dist) / self._planned_step_m
+        self._goal_dist_prev = goal_dist
         speed = dyn.speed_m_s[ctrl]
-        terms = np.zeros((len(ctrl), len(self.reward_term_names)))
-        terms[:, TERM["path_keeping"]] = np.expm1(-np.abs(cross) / length)
+        cruise = self._ctrl_cruise_m_s
+        terms[:, TERM["path_keeping"]] = np.expm1(-abs_cross / length)
         terms[:, TERM["progress"]] = progress
-        terms[:, TERM["speed_keeping"]] = -(((speed - self.cruise_m_s[ctrl]) / self.cruise_m_s[ctrl]) ** 2)
+        terms[:, TERM["speed_keeping"]] = -(((speed - cruise) / cruise) ** 2)
         terms[:, TERM["collision_risk"]] = -np.where(closing, risk.collision_risk[ctrl], 0.0).max(axis=1, initial=0.0)
         terms[:, TERM["colregs"]] = -colregs_penalty[ctrl]
-        terms[:, TERM["arrival"]] = [r == "arrived" for r in outcomes]
-        terms[:, TERM["collision"]] = [-float(r in ("collision", "grounding")) for r in outcomes]
-        terms[:, TERM["navigation_failure"]] = [-float(r in ("missed_destination", "off_path")) for r in outcomes]
         change = self.last_action - self.prev_action
         terms[:, TERM["control_smoothness"]] = -(change * change).sum(axis=1) / 8.0
-        terms[~active] = 0.0
+        all_active = active.all()
+        if not all_active:
+            terms[~active] = 0.0
         self._terms = terms
         # Episode metrics.
-        self.min_distance_m = np.where(
-            active,
-            np.minimum(self.min_distance_m, self.risk.distance_m[ctrl].min(axis=1, initial=np.inf)),
-            self.min_distance_m,
-        )
-        self.sum_abs_cross_track_m += np.where(active, np.abs(cross), 0.0)
-        travelled = np.hypot(*(position[ctrl] - self._last_position_m).T)
-        self.path_length_m += np.where(active, travelled, 0.0)
-        self._last_position_m = position[ctrl].copy()
+        nearest = risk.distance_m[ctrl].min(axis=1, initial=np.inf)
+        ctrl_position = position[ctrl]
+        travelled = np.hypot(*(ctrl_position - self._last_position_m).T)
+        self._last_position_m = ctrl_position
+        if all_active:
+            self.min_distance_m = np.minimum(self.min_distance_m, nearest)
+            self.sum_abs_cross_track_m += abs_cross
+            self.path_length_m += travelled
+        else:
+            self.min_distance_m = np.where(active, np.minimum(self.min_distance_m, nearest), self.min_distance_m)
+            self.sum_abs_cross_track_m += np.where(active, abs_cross, 0.0)
+            self.path_length_m += np.where(active, travelled, 0.0)
 
     # ------------------------------------------------------------------ outputs
     def outcomes(self) -> list[str | None]:
@@ -767,83 +817,84 @@ class MaritimeTask(NavigationTask):
         return self._terms
 
     def observe(self) -> NDArray[np.float64]:
-        cfg, dyn = self.config, self.dynamics
+        dyn = self.dynamics
         ctrl = self.controlled
+        n_agents, n = len(ctrl), self.n_vessels
         state = dyn.state[ctrl]
         heading = state[:, 2]
         errors = self.errors
-        land = self.land_distance_m[ctrl]
-        own = np.column_stack(
-            (
-                state[:, 3],
-                state[:, 4],
-                np.rad2deg(state[:, 5]),
-                dyn.speed_m_s[ctrl] - self.cruise_m_s[ctrl],
-                errors.cross_track_m[ctrl],
-                wrap_angle_rad(heading - errors.path_angle_rad[ctrl]),
-                wrap_angle_rad(errors.los_heading_rad[ctrl] - heading),
-                errors.distance_to_goal_m[ctrl],
-                land,
-                np.rad2deg(dyn.rudder_rad[ctrl]),
-                self.last_action,
-            )
-        )
-        k = cfg.n_observed_targets
+        own = np.empty((n_agents, _N_OWN_FEATURES))
+        own[:, 0:2] = state[:, 3:5]
+        np.rad2deg(state[:, 5], out=own[:, 2])
+        np.subtract(dyn.speed_m_s[ctrl], self._ctrl_cruise_m_s, out=own[:, 3])
+        own[:, 4] = errors.cross_track_m[ctrl]
+        own[:, 5] = wrap_angle_rad(heading - errors.path_angle_rad[ctrl])
+        own[:, 6] = wrap_angle_rad(errors.los_heading_rad[ctrl] - heading)
+        own[:, 7] = errors.distance_to_goal_m[ctrl]
+        own[:, 8] = self.land_distance_m[ctrl]
+        np.rad2deg(dyn.rudder_rad[ctrl], out=own[:, 9])
+        own[:, 10:12] = self.last_action
+        k = self.config.n_observed_targets
         risk = self.risk
-        agents = self._agent_rows
-        cr = risk.collision_risk[ctrl]  # fancy indexing copies
-        distance = risk.distance_m[ctrl]
-        cr[agents, ctrl] = -1.0  # a vessel is never its own target
+        if self._all_controlled:  # the agents' rows are the whole matrices
+            cr, distance = risk.collision_risk.copy(), risk.distance_m
+        else:
+            cr, distance = risk.collision_risk[ctrl], risk.distance_m[ctrl]  # fancy indexing copies
+        cr[self._agent_rows, ctrl] = -1.0  # a vessel is never its own target
         cr[distance == np.inf] = -1.0  # vessels that left the scene
         # Targets by decreasing collision risk, ties by distance; absent slots keep the "far, no risk" values.
         order = np.lexsort((distance, -cr), axis=1)[:, :k]
-        rows, slots = ctrl[:, None], order.shape[1]
-        targets = np.empty((len(ctrl), k, len(_ABSENT_TARGET)))
-        targets[:] = _ABSENT_TARGET * self._absent_scale
-        roles = ROLE_TABLE[self.colregs.latched[rows, order]]  # the duties the COLREGs penalty charges
+        slots = order.shape[1]
+        flat = self._ctrl_flat[:, None] + order  # of (own ship, target) in the (N, N) matrices
+        targets = np.empty((n_agents, k, len(TARGET_FEATURES)))
+        targets[:] = self._absent_target
+        roles = ROLE_TABLE[self.colregs.latched.ravel().take(flat)]  # the duties the COLREGs penalty charges
         filled = targets[:, :slots]
         filled[..., SLOT["present"]] = 1.0
-        filled[..., SLOT["clearance_m"]] = risk.distance_m[rows, order] - risk.domain_radius_m[rows, order]
-        filled[..., SLOT["relative_bearing_rad"]] = risk.relative_bearing_rad[rows, order]
-        filled[..., SLOT["relative_course_rad"]] = wrap_angle_rad(dyn.state[order, 2] - heading[:, None])
-        filled[..., SLOT["speed_m_s"]] = dyn.speed_m_s[order]
-        filled[..., SLOT["dcpa_m"]] = risk.dcpa_m[rows, order]
-        filled[..., SLOT["tcpa_s"]] = risk.tcpa_s[rows, order]
-        filled[..., SLOT["collision_risk"]] = risk.collision_risk[rows, order]
+        filled[..., SLOT["clearance_m"]] = risk.distance_m.ravel().take(flat) - risk.domain_radius_m.ravel().take(flat)
+        filled[..., SLOT["relative_bearing_rad"]] = risk.relative_bearing_rad.ravel().take(flat)
+        filled[..., SLOT["relative_course_rad"]] = wrap_angle_rad(dyn.state[:, 2].take(order) - heading[:, None])
+        filled[..., SLOT["speed_m_s"]] = dyn.speed_m_s.take(order)
+        filled[..., SLOT["dcpa_m"]] = risk.dcpa_m.ravel().take(flat)
+        filled[..., SLOT["tcpa_s"]] = risk.tcpa_s.ravel().take(flat)
+        filled[..., SLOT["collision_risk"]] = risk.collision_risk.ravel().take(flat)
         filled[..., SLOT["give_way"]] = roles == _GIVE_WAY
         filled[..., SLOT["stand_on"]] = roles == _STAND_ON
-        absent = cr[agents[:, None], order] < 0.0
-        filled[absent] = _ABSENT_TARGET * self._absent_scale
-        return np.concatenate((own, targets.reshape(len(ctrl), -1)), axis=1)
+        absent = cr.ravel().take((self._agent_rows * n)[:, None] + order) < 0.0
+        if absent.any():
+            filled[absent] = self._absent_target
+        return np.concatenate((own, targets.reshape(n_agents, -1)), axis=1)
 
     _TRACE_FIELDS: ClassVar[tuple[str, ...]] = (
         "x_m", "y_m", "heading_rad", "surge_m_s", "sway_m_s", "yaw_rate_rad_s", "speed_m_s", "rudder_rad", "thrust_n",
         "cross_track_m", "along_track_angle_error_rad", "distance_to_goal_m", "min_distance_m", "min_domain_clearance_m",
         "max_collision_risk", "action_heading", "action_speed",
     )  # fmt: skip
+    _TRACE_KEYS: ClassVar[tuple[str, ...]] = ("step", "time_s", "agent", *_TRACE_FIELDS)
 
     def trace_rows(self) -> list[dict[str, float | int | str]]:
-        dyn, errors, ctrl = self.dynamics, self.errors, self.controlled
-        state = dyn.state[ctrl]
-        values = np.column_stack(
-            (
-                state,
-                dyn.speed_m_s[ctrl],
-                dyn.rudder_rad[ctrl],
-                dyn.thrust_n[ctrl],
-                errors.cross_track_m[ctrl],
-                wrap_angle_rad(state[:, 2] - errors.path_angle_rad[ctrl]),
-                errors.distance_to_goal_m[ctrl],
-                self.risk.distance_m[ctrl].min(axis=1, initial=np.inf),
-                (self.risk.distance_m[ctrl] - self.risk.domain_radius_m[ctrl]).min(axis=1, initial=np.inf),
-                self.risk.collision_risk[ctrl].max(axis=1, initial=0.0),
-                self.last_action,
-            )
-        ).tolist()
-        common = {"step": self.step_index, "time_s": self.time_s}
+        dyn, errors, ctrl, risk = self.dynamics, self.errors, self.controlled, self.risk
+        values = np.empty((len(ctrl), len(self._TRACE_FIELDS)))
+        values[:, 0:6] = dyn.state[ctrl]
+        values[:, 6] = dyn.speed_m_s[ctrl]
+        values[:, 7] = dyn.rudder_rad[ctrl]
+        values[:, 8] = dyn.thrust_n[ctrl]
+        values[:, 9] = errors.cross_track_m[ctrl]
+        values[:, 10] = wrap_angle_rad(values[:, 2] - errors.path_angle_rad[ctrl])
+        values[:, 11] = errors.distance_to_goal_m[ctrl]
+        distance = risk.distance_m if self._all_controlled else risk.distance_m[ctrl]
+        distance.min(axis=1, initial=np.inf, out=values[:, 12])
+        (distance - (risk.domain_radius_m if self._all_controlled else risk.domain_radius_m[ctrl])).min(
+            axis=1, initial=np.inf, out=values[:, 13]
+        )
+        (risk.collision_risk if self._all_controlled else risk.collision_risk[ctrl]).max(
+            axis=1, initial=0.0, out=values[:, 14]
+        )
+        values[:, 15:17] = self.last_action
+        keys, step, time_s = self._TRACE_KEYS, self.step_index, self.time_s
         return [
-            {**common, "agent": name, **dict(zip(self._TRACE_FIELDS, row, strict=True))}
-            for name, row in zip(self._agent_names, values, strict=True)
+            dict(zip(keys, (step, time_s, name, *row), strict=True))
+            for name, row in zip(self._agent_names, values.tolist(), strict=True)
         ]
 
     def episode_metrics(self, agent: int) -> dict[str, float | int | str]:
