@@ -572,7 +572,7 @@ class ColregsMonitor:
         self._crossing_stand_on: NDArray[np.bool_] = _IS_CROSSING_STAND_ON[latched]
         self._overtaking_pair: NDArray[np.bool_] = _IS_OVERTAKING_PAIR[latched]
         self._any_overtaking = bool(self._overtaking_pair.any())
-        self._has_give_way_duty = self._gives_way.any(axis=1, keepdims=True)
+        self._has_give_way_duty: NDArray[np.bool_] = self._gives_way.any(axis=1, keepdims=True)  # type: ignore[assignment]
 
     def _start(self, starting: NDArray[np.bool_], enc: NDArray[np.integer], tcpa: NDArray[np.float64], time_s: float) -> None:
         self.latched[starting] = enc[starting]

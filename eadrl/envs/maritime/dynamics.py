@@ -206,6 +206,7 @@ class _Rk4Buffer:
         self.heading = self.work[2]
         self.trig = self.work[_TRIG]
         self.actuators = self.work[_ACTUATORS]
+        self.actuator_rows = (self.actuators[:1], self.actuators[1:])  # [rudder], [thrust]
         self.readouts = self.array[work_end : work_end + n_readouts]
         #: operands of the ``start`` product: the offsets and the working array in, the read-outs and selections out
         self.start_operands = (operand(self.array[_FEATURES_END:work_end]), operand(self.array[work_end:]))
@@ -244,33 +245,35 @@ class _Rk4Buffer:
         _, to_stage_2, to_stage_3, to_stage_4, to_end = matrices
         x1, x2, x3, x4 = self.inputs
         stage, product = self.stage_operand, self.product
-        s1, s2, s3, s4 = self.stages
+        (
+            (a1, l1, r1, p1, d1, u1, c1),
+            (a2, l2, r2, p2, d2, u2, c2),
+            (a3, l3, r3, p3, d3, u3, c3),
+            (a4, l4, r4, p4, d4, u4, c4),
+        ) = self.stages
         rudder_left, thrust_right = self.first_actuators
-        np.copyto(rudder_left, self.actuators[:1])
-        np.copyto(thrust_right, self.actuators[1:])
-        self._features(*s1)
+        rudder, thrust = self.actuator_rows
+        copyto, absolute, multiply = np.copyto, np.abs, np.multiply
+        copyto(rudder_left, rudder)
+        copyto(thrust_right, thrust)
+        # Per stage (inlined, a call costs as much as a ufunc here): the |u| left factors, the products of the
+        # row selections, the cubic feature; then the product that gives the next stage's row selections.
+        absolute(a1, out=a1)
+        multiply(l1, r1, out=p1)
+        multiply(d1, u1, out=c1)
         product(to_stage_2, x1, out=stage)
-        self._features(*s2)
+        absolute(a2, out=a2)
+        multiply(l2, r2, out=p2)
+        multiply(d2, u2, out=c2)
         product(to_stage_3, x2, out=stage)
-        self._features(*s3)
+        absolute(a3, out=a3)
+        multiply(l3, r3, out=p3)
+        multiply(d3, u3, out=c3)
         product(to_stage_4, x3, out=stage)
-        self._features(*s4)
+        absolute(a4, out=a4)
+        multiply(l4, r4, out=p4)
+        multiply(d4, u4, out=c4)
         product(to_end, x4, out=out)
-
-    @staticmethod
-    def _features(
-        absolute: NDArray[np.float64],
-        left: NDArray[np.float64],
-        right: NDArray[np.float64],
-        pairs: NDArray[np.float64],
-        rudder_surge: NDArray[np.float64],
-        surge: NDArray[np.float64],
-        cubic: NDArray[np.float64],
-    ) -> None:
-        """The features of one stage from its row selections (views of :meth:`step`'s stage tuples), in place."""
-        np.abs(absolute, out=absolute)
-        np.multiply(left, right, out=pairs)
-        np.multiply(rudder_surge, surge, out=cubic)
 
 
 def _sync_trig(heading: NDArray[np.float64], trig: NDArray[np.float64]) -> None:

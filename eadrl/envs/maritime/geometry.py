@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+_TWO_PI = 2.0 * np.pi
+
 
 def wrap_angle_rad(angle_rad: ArrayLike) -> NDArray[np.float64]:
     """Wrap angles to [-pi, pi).
@@ -12,7 +14,12 @@ def wrap_angle_rad(angle_rad: ArrayLike) -> NDArray[np.float64]:
     :param angle_rad: angle(s) [rad]
     :return: wrapped angle(s) [rad]
     """
-    return (np.asarray(angle_rad, dtype=np.float64) + np.pi) % (2.0 * np.pi) - np.pi
+    wrapped = np.add(angle_rad, np.pi, dtype=np.float64)
+    if type(wrapped) is not np.ndarray:  # a scalar
+        return (np.asarray(angle_rad, dtype=np.float64) + np.pi) % _TWO_PI - np.pi
+    np.remainder(wrapped, _TWO_PI, out=wrapped)  # the same operations as (angle + pi) % 2 pi - pi, in place
+    wrapped -= np.pi
+    return wrapped
 
 
 def bearing_rad(from_xy_m: ArrayLike, to_xy_m: ArrayLike) -> NDArray[np.float64]:

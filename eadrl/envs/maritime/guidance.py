@@ -127,6 +127,11 @@ class WaypointPaths:
         # Path length after the end of each segment (0 for the last real segment and the padding).
         after = np.cumsum(seg_length[:, ::-1], axis=1)[:, ::-1] - seg_length
         self._length_after = after.reshape(-1)
+        # The same per-segment values as one (segments, 7) table, gathered in one take per update: start north/east,
+        # cos, sin, length, path angle, length after.
+        self._table = np.column_stack(
+            (self._seg_start, self._cos, self._sin, self._seg_length, self._path_angle, self._length_after)
+        )
         self._goal_m = padded[np.arange(n_vessels), n_waypoints - 1]
         self._segment = np.zeros(n_vessels, dtype=np.int64)
 
@@ -154,17 +159,17 @@ class WaypointPaths:
         if position.shape != (self.n_vessels, 2):
             raise ValueError(f"position_m: expected shape ({self.n_vessels}, 2), got shape {position.shape}")
         while True:
-            flat = self._row_offset + self._segment
-            offset = position - self._seg_start[flat]
-            cos, sin = self._cos[flat], self._sin[flat]
+            segment = self._table.take(self._row_offset + self._segment, axis=0)
+            offset = position - segment[:, 0:2]
+            cos, sin = segment[:, 2], segment[:, 3]
             along = offset[:, 0] * cos + offset[:, 1] * sin
-            to_go = self._seg_length[flat] - along
+            to_go = segment[:, 4] - along
             advance = (to_go < self._switch_radius_m) & (self._segment < self._last_segment)
             if not advance.any():
                 break
             self._segment += advance
         cross = offset[:, 1] * cos - offset[:, 0] * sin
-        path_angle = self._path_angle[flat]
+        path_angle = segment[:, 5].copy()
         los = wrap_angle_rad(path_angle - np.arctan(cross / self._lookahead_m))
         goal_delta = self._goal_m - position
         return PathErrors(
@@ -173,7 +178,7 @@ class WaypointPaths:
             along_track_m=along,
             cross_track_m=cross,
             los_heading_rad=los,
-            distance_to_goal_m=np.maximum(to_go + self._length_after[flat], 0.0),
+            distance_to_goal_m=np.maximum(to_go + segment[:, 6], 0.0),
             goal_distance_m=np.hypot(goal_delta[:, 0], goal_delta[:, 1]),
             past_final_waypoint=(self._segment == self._last_segment) & (to_go <= 0.0),
         )

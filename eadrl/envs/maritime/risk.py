@@ -278,9 +278,7 @@ def domain_coefficients(
     return _domain_coefficients(dimensions, n)
 
 
-def vessel_arrays(
-    position_m: NDArray[np.float64], velocity_m_s: NDArray[np.float64]
-) -> NDArray[np.complex128]:
+def vessel_arrays(position_m: NDArray[np.float64], velocity_m_s: NDArray[np.float64]) -> NDArray[np.complex128]:
     """(2, N) complex [positions; velocities] (north + i east) from (N, 2) float arrays, unchecked: the first
     operand of :func:`pairwise_risk_of` and of :func:`~eadrl.envs.maritime.colregs.classify_encounters_of`."""
     return np.concatenate((position_m, velocity_m_s)).view(np.complex128).reshape(2, -1)

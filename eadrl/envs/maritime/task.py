@@ -696,31 +696,77 @@ class MaritimeTask(NavigationTask):
         evasion = self.errors.path_angle_rad + SCRIPTED_GIVE_WAY_TURN_RAD
         return np.where(self.evading & np.isnan(self.held_course_rad), evasion, course)
 
+    def _collided(self) -> NDArray[np.bool_] | None:
+        """Vessels whose hull outlines overlap another's (broad phase on centre distance), None if none."""
+        near = self.risk.distance_m.ravel().take(self._pair_flat) < self._touch_distance_m
+        if not near.any():
+            return None
+        state = self.dynamics.state
+        position, heading = state[:, 0:2], state[:, 2]
+        collided = np.zeros(self.n_vessels, dtype=bool)
+        for i, j in self._pairs[near].tolist():  # rare: only hulls within half their summed lengths
+            hull_i = (position[i, 0], position[i, 1]), heading[i], self.length_m[i], self.beam_m[i]
+            hull_j = (position[j, 0], position[j, 1]), heading[j], self.length_m[j], self.beam_m[j]
+            if rectangles_overlap(*hull_i, *hull_j):
+                collided[[i, j]] = True
+        return collided if collided.any() else None
+
+    def _grounded(self) -> NDArray[np.bool_] | None:
+        """Vessels in the scene that are on land, None if none."""
+        if self.land is None:
+            return None
+        grounded = self.land.contains(self.dynamics.state[:, 0:2]) & self.alive
+        return grounded if grounded.any() else None
+
+    def _end_episodes(
+        self,
+        active: NDArray[np.bool_],
+        collided: NDArray[np.bool_] | None,
+        grounded: NDArray[np.bool_] | None,
+        arrived: NDArray[np.bool_],
+        missed: NDArray[np.bool_],
+        off_path: NDArray[np.bool_],
+        timeout: bool,
+    ) -> list[str | None]:
+        """Each active agent's outcome of the step (first reason that applies, in this order), and the vessels that
+        leave the scene: finished controlled vessels and collided or grounded ones."""
+        ctrl = self.controlled
+        outcomes: list[str | None] = []
+        for a, vessel in enumerate(ctrl):
+            reason: str | None = None
+            if active[a]:
+                if collided is not None and collided[vessel]:
+                    reason = "collision"
+                elif grounded is not None and grounded[vessel]:
+                    reason = "grounding"
+                elif arrived[a]:
+                    reason = "arrived"
+                elif missed[a]:
+                    reason = "missed_destination"
+                elif off_path[a]:
+                    reason = "off_path"
+                elif timeout:
+                    reason = "timeout"
+            outcomes.append(reason)
+        for a, reason in enumerate(outcomes):
+            if reason is not None:
+                self.final_reason[a] = reason
+        ended = np.array([r is not None for r in outcomes], dtype=bool)
+        if collided is not None:
+            self.alive &= ~collided
+        if grounded is not None:
+            self.alive &= ~grounded
+        self.alive[ctrl[ended]] = False
+        self.finished |= ended
+        return outcomes
+
     def _resolve_outcomes(self, active: NDArray[np.bool_], colregs_penalty: NDArray[np.float64]) -> None:
         cfg, dyn = self.config, self.dynamics
         ctrl = self.controlled
-        n = self.n_vessels
         position = dyn.state[:, 0:2]
         risk = self.risk
         interval = cfg.decision_interval_s
-        # Collisions: hull outlines overlapping (broad phase on centre distance).
-        collided = None
-        near = risk.distance_m.ravel().take(self._pair_flat) < self._touch_distance_m
-        if near.any():
-            heading = dyn.state[:, 2]
-            collided = np.zeros(n, dtype=bool)
-            for i, j in self._pairs[near].tolist():  # rare: only hulls within half their summed lengths
-                hull_i = (position[i, 0], position[i, 1]), heading[i], self.length_m[i], self.beam_m[i]
-                hull_j = (position[j, 0], position[j, 1]), heading[j], self.length_m[j], self.beam_m[j]
-                if rectangles_overlap(*hull_i, *hull_j):
-                    collided[[i, j]] = True
-            if not collided.any():
-                collided = None
-        grounded = None
-        if self.land is not None:
-            grounded = self.land.contains(position) & self.alive
-            if not grounded.any():
-                grounded = None
+        collided, grounded = self._collided(), self._grounded()
         errors = self.errors
         goal_dist = errors.distance_to_goal_m[ctrl]
         cross = errors.cross_track_m[ctrl]
@@ -743,34 +789,7 @@ class MaritimeTask(NavigationTask):
         if timeout or collided is not None or grounded is not None or (past_goal | off_path).any():
             inside_gate = abs_cross <= self._arrival_gate_m
             arrived, missed = past_goal & inside_gate, past_goal & ~inside_gate
-            outcomes: list[str | None] = []
-            for a, vessel in enumerate(ctrl):
-                reason: str | None = None
-                if active[a]:
-                    if collided is not None and collided[vessel]:
-                        reason = "collision"
-                    elif grounded is not None and grounded[vessel]:
-                        reason = "grounding"
-                    elif arrived[a]:
-                        reason = "arrived"
-                    elif missed[a]:
-                        reason = "missed_destination"
-                    elif off_path[a]:
-                        reason = "off_path"
-                    elif timeout:
-                        reason = "timeout"
-                outcomes.append(reason)
-            for a, reason in enumerate(outcomes):
-                if reason is not None:
-                    self.final_reason[a] = reason
-            # Finished controlled vessels and collided/grounded vessels leave the scene.
-            ended = np.array([r is not None for r in outcomes], dtype=bool)
-            if collided is not None:
-                self.alive &= ~collided
-            if grounded is not None:
-                self.alive &= ~grounded
-            self.alive[ctrl[ended]] = False
-            self.finished |= ended
+            outcomes = self._end_episodes(active, collided, grounded, arrived, missed, off_path, timeout)
             terms[:, TERM["arrival"]] = [r == "arrived" for r in outcomes]
             terms[:, TERM["collision"]] = [-float(r in ("collision", "grounding")) for r in outcomes]
             terms[:, TERM["navigation_failure"]] = [-float(r in ("missed_destination", "off_path")) for r in outcomes]
