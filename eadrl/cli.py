@@ -31,14 +31,14 @@ from typing import Any
 
 import numpy as np
 
-from eadrl.data_paths import PROJECT_ROOT
+from eadrl.data_paths import MODELS_DIR
 from eadrl.envs.maritime.envs import SeaParallelEnv
 from eadrl.io import atomic_write, save_figure_atomic, write_text_atomic
 
 #: the eadrl package: warnings raised from its files are shown in one line
 _PACKAGE_DIR = Path(__file__).resolve().parent
 #: the EADRL model trained for the Singapore EBG encounter, shipped with the project (``models/README.md``)
-BUNDLED_EBG_MODEL = PROJECT_ROOT / "models" / "eadrl_singapore_ebg.zip"
+BUNDLED_EBG_MODEL = MODELS_DIR / "eadrl_singapore_ebg.zip"
 #: the copy of ``eadrl train --config``'s file in the run folder
 ENV_CONFIG_FILE = "env_config.yaml"
 #: how the bundled model was trained (``models/README.md``), for the message when it no longer fits the env

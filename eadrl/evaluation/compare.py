@@ -31,10 +31,9 @@ import pandas as pd
 import yaml
 
 from eadrl.algorithms import ALGORITHMS
-from eadrl.data_paths import PROJECT_ROOT
+from eadrl.data_paths import HYPERPARAMS_DIR
 from eadrl.io import write_text_atomic
 
-HYPERPARAMS_DIR = PROJECT_ROOT / "hyperparams"
 #: settings of ``hyperparams/common.yml`` that an algorithm's own file may not change (the protocol)
 SHARED_SETTINGS: tuple[str, ...] = (
     "learning_rate", "buffer_size", "learning_starts", "batch_size", "gamma", "tau", "train_freq", "gradient_steps",
