@@ -1,5 +1,6 @@
 # EADRL's own settings per env (on top of common.yml): none. Its stage 1 (function learning) ends at the latest
-# after a quarter of the budget (function_learning_share, the default) and at the earliest after 2,000 steps.
+# after a quarter of the budget (function_learning_share, the default) and at the earliest after 2,000 steps; its
+# actor then moves to TD3's update over as many steps as stage 1 lasted (actor_release_steps, the default).
 Pendulum-v1: {}
 # On the sea and the road the classic states are the declared cells refined by leaders (the "auto" partition) with
 # up to 2,048 of them: `python benchmarks/classic_states.py --world sea --episodes 100` (LOS, 15,251 observations)
