@@ -3,11 +3,13 @@
 Commands:
 
 * ``demo``: run one seeded five-vessel encounter with LOS path following (zero policy action, no avoidance by
-  the controlled vessels), write the tracks, a top view at the closest approach and the trace tables.
+  the controlled vessels), write the tracks, a top view at the closest approach and the trace tables
+  (``--video PATH``: also the top view over the episode as an animated GIF, and an MP4 where ffmpeg is present).
 * ``train``: train EADRL or a baseline algorithm and save the model in a run folder, with checkpoints there
   (:mod:`eadrl.training`); ``train --resume RUN_DIR`` continues an interrupted run from its checkpoint.
 * ``replay``: replay an AIS scenario with every controlled vessel driven by a saved policy or a classical one, and
-  (for the Singapore EBG) the closest approach and arrivals over the ``ebg`` suite's perturbed starts.
+  (for the Singapore EBG) the closest approach and arrivals over the ``ebg`` suite's perturbed starts
+  (``--video PATH`` as for the demo).
 * ``evaluate``: run a policy on a named evaluation suite; per-episode rows, aggregates with intervals, figures.
 * ``compare``: train every (algorithm, seed) job under one protocol, locally or on Ray, and summarise stability.
 * ``report``: draw the paper's figures and one self-contained HTML page from run and evaluation folders.
@@ -64,9 +66,14 @@ def _write_table_atomic(rows: list[dict], path: Path, columns: Sequence[str]) ->
         write_table(rows, temporary, columns)
 
 
-def _run_los_episode(env: SeaParallelEnv, seed: int, render_step: int | None = None) -> tuple[list[dict], list[dict], Any]:
-    """One LOS episode (zero action) of ``env``: trace rows, episode rows and the frame after ``render_step``."""
+def _run_los_episode(
+    env: SeaParallelEnv, seed: int, render_step: int | None = None, on_step: Callable[[Any], None] | None = None
+) -> tuple[list[dict], list[dict], Any]:
+    """One LOS episode (zero action) of ``env``: trace rows, episode rows and the frame after ``render_step``;
+    ``on_step`` is called with the task after the reset and after every step."""
     env.reset(seed=seed)
+    if on_step is not None:
+        on_step(env.task)
     steps: list[dict] = []
     episodes: list[dict] = []
     frame = None
@@ -78,7 +85,22 @@ def _run_los_episode(env: SeaParallelEnv, seed: int, render_step: int | None = N
                 episodes.append(info["episode_metrics"])
         if render_step is not None and env.task.step_index == render_step:
             frame = env.task.render_rgb()
+        if on_step is not None:
+            on_step(env.task)
     return steps, episodes, frame
+
+
+def _write_video(film: Any, args: argparse.Namespace) -> list[str]:
+    """Write ``--video`` from a recorded film; print what was written; return the files."""
+    from eadrl.video import write_sea_video
+
+    video = write_sea_video(film, args.video, every=args.video_every)
+    files = [str(video.gif)] + ([str(video.mp4)] if video.mp4 else [])
+    import shutil
+
+    without = "" if video.mp4 else " (no MP4: " + ("ffmpeg failed)" if shutil.which("ffmpeg") else "no ffmpeg on PATH)")
+    print(f"video: {video.n_frames} frames of {video.width}x{video.height} px, {' and '.join(files)}{without}")
+    return files
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -91,7 +113,12 @@ def _demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     env = SeaParallelEnv(config={"n_vessels": args.vessels})
-    steps, episodes, _ = _run_los_episode(env, args.seed)
+    film = None
+    if args.video:
+        from eadrl.video import SeaFilm
+
+        film = SeaFilm()
+    steps, episodes, _ = _run_los_episode(env, args.seed, on_step=film)
     closest = min(steps, key=lambda row: row["min_distance_m"])
     # The episode is deterministic under its seed: replay it to draw the scene at the closest approach.
     _, _, frame = _run_los_episode(env, args.seed, render_step=int(closest["step"]))
@@ -117,7 +144,10 @@ def _demo(args: argparse.Namespace) -> int:
             f"min distance {row['min_distance_m']:7.1f} m  steps {row['length_steps']}"
         )
     print(f"closest approach {closest['min_distance_m']:.1f} m at t = {closest['time_s']:.0f} s ({closest['agent']})")
-    print(f"wrote {out / 'trajectories.png'}, {out / 'closest_approach.png'}, {out / 'steps.csv'}, {out / 'episodes.csv'}")
+    files = [str(out / name) for name in ("trajectories.png", "closest_approach.png", "steps.csv", "episodes.csv")]
+    if film is not None:
+        files += _write_video(film, args)
+    print(f"wrote {', '.join(files)}")
     return 0
 
 
@@ -139,7 +169,12 @@ def _replay(args: argparse.Namespace) -> int:
     policy = make_policy(args.model, algorithm, retrain=BUNDLED_EBG_RETRAIN if bundled else None, trust_model=args.trust_model)
     label = "bundled EADRL model" if bundled else args.model
     env = AISParallelEnv(scenario_file=scenario_file)
-    result = run_episode(env, policy, args.seed)
+    film = None
+    if args.video:
+        from eadrl.video import SeaFilm
+
+        film = SeaFilm()
+    result = run_episode(env, policy, args.seed, on_step=film)
     out = Path(args.out)
     _write_table_atomic(result.steps, out / "steps.csv", STEP_COLUMNS)
     _write_table_atomic(result.rows, out / "episodes.csv", EPISODE_COLUMNS)
@@ -163,6 +198,8 @@ def _replay(args: argparse.Namespace) -> int:
             f"trajectory length error {row['trajectory_length_error_m']:7.0f} m"
         )
     files = [str(out / name) for name in summary["files"]]
+    if film is not None:
+        files += _write_video(film, args)
     if args.suite_episodes and scenario_file.resolve() != SINGAPORE_EBG_FILE.resolve():
         print("ebg suite: not run (--scenario is not the Singapore EBG file the suite perturbs)")
     elif args.suite_episodes:
@@ -547,6 +584,36 @@ def _noise_std(text: str) -> float:
     return value
 
 
+def _video_file(text: str) -> str:
+    """A ``--video`` path: a .gif or .mp4 file, with no file in the place of a folder above it."""
+    from eadrl.video import VIDEO_SUFFIXES
+
+    path = Path(text)
+    if path.suffix.lower() not in VIDEO_SUFFIXES or path.is_dir():
+        raise argparse.ArgumentTypeError(f"expected a {' or '.join(VIDEO_SUFFIXES)} file, got {text!r}")
+    for part in path.parents:
+        if part.exists() and not part.is_dir():
+            raise argparse.ArgumentTypeError(f"expected a {' or '.join(VIDEO_SUFFIXES)} file, got {text} ({part} is a file)")
+    return text
+
+
+def _add_video_options(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--video",
+        type=_video_file,
+        metavar="PATH",
+        help="also write the top view over the episode (time, vessel names, ship domains, COLREGs roles) as an animated "
+        "GIF, PATH.gif, and where ffmpeg is on PATH also as PATH.mp4 (PATH ends in .gif or .mp4)",
+    )
+    command.add_argument(
+        "--video-every",
+        type=_positive_int,
+        default=1,
+        metavar="STEPS",
+        help="one video frame every STEPS decision steps, and the last (default: 1)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from eadrl.algorithms import ALGORITHMS
     from eadrl.evaluation.compare import PARALLEL_ENVS
@@ -562,6 +629,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", type=_out_folder, default="runs/demo", help="output folder (default: runs/demo)")
     demo.add_argument("--seed", type=_non_negative_int, default=0, help="scenario seed (default: 0)")
     demo.add_argument("--vessels", type=_vessel_count, default=5, help="number of vessels, 2-50 (default: 5)")
+    _add_video_options(demo)
     demo.set_defaults(handler=_demo)
     train = commands.add_parser("train", help="train EADRL or a baseline and save the model in a run folder")
     # --env, --steps and --out: required unless --resume (_train checks)
@@ -633,6 +701,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     replay.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default: 1)")
     replay.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_video_options(replay)
     replay.set_defaults(handler=_replay)
     evaluate = commands.add_parser(
         "evaluate", help="run a policy on a named evaluation suite and write metrics with intervals"

@@ -21,6 +21,38 @@ def test_demo_writes_pictures_and_traces(tmp_path: Path, capsys: pytest.CaptureF
     assert "closest approach" in capsys.readouterr().out
 
 
+def test_demo_writes_a_video_of_the_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image, ImageSequence
+
+    from eadrl.video import frame_indices
+
+    video = tmp_path / "videos" / "demo.gif"
+    argv = ["demo", "--out", str(tmp_path / "out"), "--seed", "1", "--vessels", "2", "--video", str(video)]
+    assert main([*argv, "--video-every", "40"]) == 0
+    n_frames = len(frame_indices(int(pd.read_csv(tmp_path / "out" / "steps.csv")["step"].max()) + 1, 40))
+    with Image.open(video) as gif:
+        assert sum(1 for _ in ImageSequence.Iterator(gif)) == n_frames and gif.size == (640, 640)
+    out = capsys.readouterr().out
+    assert f"video: {n_frames} frames of 640x640 px, {video}" in out and str(video) in out.splitlines()[-1]
+
+
+def test_replay_writes_a_video_with_the_replayed_vessels(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image, ImageSequence
+
+    from eadrl.video import frame_indices
+    from tests.ais.fixtures.generate import write_fixtures
+    from tests.ais.test_scenario_file import GOOD, write_scenario
+
+    scenario = write_scenario(tmp_path, write_fixtures(tmp_path / "fixtures"), GOOD)  # alpha controlled, two replayed
+    argv = ["replay", "--model", "los", "--scenario", str(scenario), "--out", str(tmp_path / "out")]
+    assert main([*argv, "--video", str(tmp_path / "replay.mp4"), "--video-every", "4"]) == 0  # .mp4: the GIF beside it
+    n_frames = len(frame_indices(int(pd.read_csv(tmp_path / "out" / "steps.csv")["step"].max()) + 1, 4))
+    assert n_frames == 4  # steps 0, 4, 8 and the last, 10
+    with Image.open(tmp_path / "replay.gif") as gif:
+        assert sum(1 for _ in ImageSequence.Iterator(gif)) == n_frames and gif.size == (640, 640)
+    assert f"video: {n_frames} frames of 640x640 px, {tmp_path / 'replay.gif'}" in capsys.readouterr().out
+
+
 def test_replay_with_los_reports_the_recorded_danger(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import torch
 
@@ -73,6 +105,8 @@ def test_replay_refuses_a_model_of_another_observation_size(tmp_path: Path, caps
         (["replay", "--suite-episodes", "-1"], "expected an integer >= 0, got -1"),
         (["replay", "--threads", "0"], "expected a positive integer, got 0"),
         (["replay", "--seed", "1.5"], "argument --seed: expected an integer >= 0, got '1.5'"),
+        (["demo", "--video", "demo.png"], "argument --video: expected a .gif or .mp4 file, got 'demo.png'"),
+        (["replay", "--video", "x.gif", "--video-every", "0"], "argument --video-every: expected a positive integer, got 0"),
         *[
             (["train", "--env", "sea-parallel", "--steps", "9", "--out", "x", *option], message)
             for option, message in [

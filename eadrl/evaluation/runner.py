@@ -7,7 +7,7 @@ opens one SUMO simulation per env (libsumo runs one per process). Policies act d
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,10 +52,16 @@ def task_of(env: gym.Env | ParallelNavigationEnv) -> NavigationTask:
 
 
 def run_episode(
-    env: gym.Env | ParallelNavigationEnv, policy: Policy, seed: int, options: Mapping[str, Any] | None = None
+    env: gym.Env | ParallelNavigationEnv,
+    policy: Policy,
+    seed: int,
+    options: Mapping[str, Any] | None = None,
+    on_step: Callable[[NavigationTask], None] | None = None,
 ) -> EpisodeResult:
     """One episode of ``policy`` in a navigation env (single-vehicle gymnasium env or parallel env).
 
+    :param on_step: called with the task after the reset and after every step (e.g. an
+        :class:`eadrl.video.SeaFilm` recording the scene)
     :return: the ``info["episode_metrics"]`` of every controlled vehicle (its trace rows' world metrics added) and
         every trace row
     """
@@ -65,6 +71,8 @@ def run_episode(
         observations, _ = env.reset(seed=seed, options=dict(options or {}))
         task = task_of(env)
         policy.reset(task)
+        if on_step is not None:
+            on_step(task)
         names = list(env.possible_agents)
         latest = np.stack([observations[a] for a in names])
         while env.agents:
@@ -75,16 +83,22 @@ def run_episode(
                 steps.append(info["trace"])
                 if "episode_metrics" in info:
                     episodes.append(info["episode_metrics"])
+            if on_step is not None:
+                on_step(task)
     else:
         observation, _ = env.reset(seed=seed, options=dict(options or {}))
         task = task_of(env)
         policy.reset(task)
+        if on_step is not None:
+            on_step(task)
         done = False
         while not done:
             action = policy.predict(np.asarray(observation)[None], task)[0]
             observation, _, terminated, truncated, info = env.step(action)
             steps.append(info["trace"])
             done = bool(terminated or truncated)
+            if on_step is not None:
+                on_step(task)
         episodes.append(info["episode_metrics"])
     return EpisodeResult(_metric_rows(task, episodes, steps), steps)
 
