@@ -10,21 +10,21 @@ Seeds: **training uses seeds 0-999,999** (``eadrl train`` and ``eadrl compare`` 
 model. Where a suite draws its scenario (generated encounters, EBG start perturbations) it draws it from
 ``numpy.random.default_rng(seed)`` of the episode's own seed.
 
-=====================  ==========================================================================================
-suite                  episodes
-=====================  ==========================================================================================
-``sea-encounters``     100 generated encounters of ``eadrl/SeaEncounter-v0``, round-robin over the generator's
-                       families (head-on, crossings from starboard and port, overtaking, multi) and the adverse
-                       kinds (a target ignoring COLREGs, a sudden course change, a slow vessel on the path)
-``imazu``              the 22 Imazu cases, own ship controlled, targets scripted
-``ebg``                the Singapore EBG encounter with all five vessels controlled, K = 10 starts perturbed by
-                       up to ±1 m in north and east and ±0.5° in heading per vessel
-``road-highway``       20 episodes of ``eadrl/RoadHighway-v0``
-``road-bends``         20 episodes of ``eadrl/RoadBends-v0``
-``road-intersections`` 20 episodes each: signalised crossing straight, left, right; priority crossing straight
-``road-adverse``       20 episodes each of the test road's adverse scenarios (cut-in, hard braking, red-light
-                       runner, slow truck on a bend, dense traffic)
-=====================  ==========================================================================================
+=======================  ==========================================================================================
+suite                    episodes
+=======================  ==========================================================================================
+``sea-encounters``       100 generated encounters of ``eadrl/SeaEncounter-v0``, round-robin over the generator's
+                         families (head-on, crossings from starboard and port, overtaking, multi) and the adverse
+                         kinds (a target ignoring COLREGs, a sudden course change, a slow vessel on the path)
+``imazu``                the 22 Imazu cases, own ship controlled, targets scripted
+``ebg``                  the Singapore EBG encounter with all five vessels controlled, K = 10 starts perturbed by
+                         up to ±1 m in north and east and ±0.5° in heading per vessel
+``road-highway``         20 episodes of ``eadrl/RoadHighway-v0``
+``road-bends``           20 episodes of ``eadrl/RoadBends-v0``
+``road-intersections``   20 episodes each: signalised crossing straight, left, right; priority crossing straight
+``road-adverse``         20 episodes each of the test road's adverse scenarios (cut-in, hard braking, red-light
+                         runner, slow truck on a bend, dense traffic)
+=======================  ==========================================================================================
 """
 
 from __future__ import annotations
