@@ -60,6 +60,10 @@ def _check_fields(owner: object, zero_allowed: tuple[str, ...] = ()) -> None:
             raise ValueError(f"{type(owner).__name__}.{f.name}: expected {expected}, got {value!r}")
 
 
+class ControllerSettingsError(ValueError):
+    """A classical controller cannot drive an env with these settings (e.g. IDM + MOBIL in a lane action mode)."""
+
+
 @dataclass(frozen=True)
 class IdmParams:
     """Parameters of the Intelligent Driver Model (the desired speed comes from the road, see :class:`IdmMobil`).
@@ -286,7 +290,7 @@ class IdmMobil(Policy):
         road = _road_task(task)
         cfg = road.config
         if cfg.action_mode != "continuous" or cfg.ego_driver != "bicycle":
-            raise ValueError(
+            raise ControllerSettingsError(
                 "IdmMobil drives the bicycle with continuous actions: needs action_mode='continuous' and "
                 f"ego_driver='bicycle', got {cfg.action_mode!r} and {cfg.ego_driver!r}"
             )

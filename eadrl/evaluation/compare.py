@@ -472,7 +472,11 @@ def baseline_score(
     env: str, n_vessels: int = 5, eval_episodes: int = 10, env_config: Mapping[str, Any] | None = None
 ) -> tuple[str, float] | None:
     """The best classical controller of the env's world on the protocol's evaluation episodes (the callback's seeds
-    and return) under ``env_config``: (name, mean return); None outside the two worlds."""
+    and return) under ``env_config``: (name, mean return); None outside the two worlds or where no controller can
+    drive the env's settings (a controller that cannot is skipped with a warning)."""
+    import warnings
+
+    from eadrl.baselines.road import ControllerSettingsError
     from eadrl.evaluation.callback import evaluate_episodes
     from eadrl.evaluation.policy import CLASSICAL_POLICIES, make_policy
     from eadrl.evaluation.suites import VALIDATION_SEED_BASE
@@ -487,8 +491,12 @@ def baseline_score(
         evaluation_env = make_evaluation_env(env, n_vessels, {**(env_config or {}), **policy.env_overrides})
         try:
             scores[name] = float(np.mean([row["return"] for row in evaluate_episodes(policy, evaluation_env, seeds)]))
+        except ControllerSettingsError as error:
+            warnings.warn(f"baseline {name} skipped: {error}", stacklevel=2)
         finally:
             evaluation_env.close()
+    if not scores:
+        return None
     best = max(scores, key=scores.__getitem__)
     return best, scores[best]
 

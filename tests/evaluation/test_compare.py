@@ -213,3 +213,12 @@ def test_a_failing_or_dead_evaluation_child_raises_in_the_parent() -> None:
         evaluation.close()
     with pytest.raises(EvaluationProcessError, match="was closed"):
         evaluation.evaluate(model, [2_000_000])
+
+
+def test_the_road_baseline_skips_a_controller_that_cannot_drive_the_lane_mode() -> None:
+    """IDM + MOBIL needs continuous actions; in the lane mode of the road study it is skipped with a warning (the
+    comparison used to stop there) and SUMO's own driver is the baseline."""
+    config = {"action_mode": "lane", "decision_interval_s": 0.2}
+    with pytest.warns(UserWarning, match="baseline idm-mobil skipped: IdmMobil drives the bicycle"):
+        best = compare.baseline_score("eadrl/RoadHighway-v0", eval_episodes=1, env_config=config)
+    assert best is not None and best[0] != "idm-mobil" and np.isfinite(best[1])
