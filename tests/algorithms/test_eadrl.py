@@ -293,6 +293,8 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"function_learning_share": 1.2}, r"function_learning_share must be a finite number in \[0.0, 1.0\]"),
         ({"function_learning_classic_fraction": -0.5}, "function_learning_classic_fraction must be a finite number"),
         ({"handoff_steps": -1}, "handoff_steps must be an int of at least 0"),
+        ({"actor_release_steps": -5}, "actor_release_steps must be an int of at least 0"),
+        ({"function_learning_update": "sarsa"}, "function_learning_update must be one of"),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
     ],
