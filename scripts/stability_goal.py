@@ -9,12 +9,17 @@ With ``--after-switch`` the two curve metrics are also computed over the evaluat
 step on (the window of the paper's own measure in ``stability.json``), for every algorithm alike: the whole-run
 drawdown is dominated by the fall before learning starts, which every algorithm shows.
 
+With ``--segments`` the dispersion across time is also computed per segment of the budget (evaluations from one
+boundary to the next, both included), which says in which phase of training a difference arises.
+
     python scripts/stability_goal.py runs/study/*/stability.json --after-switch
+    python scripts/stability_goal.py runs/study/eadrl-SeaEncounter-v0/stability.json --segments 0,15000,30000,45000,60000
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 from pathlib import Path
 from typing import Any
@@ -79,10 +84,39 @@ def after_switch(stability: dict[str, Any], env_dir: Path) -> dict[str, dict[str
     return result
 
 
+def segment_dispersion(stability: dict[str, Any], env_dir: Path, boundaries: list[int]) -> dict[str, list[dict[str, float]]]:
+    """Per algorithm, the dispersion across time over each segment [boundaries[k], boundaries[k + 1]] (env steps)."""
+    result: dict[str, list[dict[str, float]]] = {}
+    for name in stability["algorithms"]:
+        per_segment: list[list[float]] = [[] for _ in boundaries[1:]]
+        for done in sorted((env_dir / name).glob("seed_*/done.json")):
+            steps, values = evaluation_curve(done.parent)
+            for k, (low, high) in enumerate(itertools.pairwise(boundaries)):
+                keep = (steps >= low) & (steps <= high)
+                per_segment[k].append(dispersion_across_time(steps[keep], values[keep]))
+        result[name] = []
+        for values_ in per_segment:
+            mean, low_, high_ = bootstrap_interval(np.array(values_), np.mean)
+            result[name].append({"mean": mean, "low": low_, "high": high_})
+    return result
+
+
+def boundary_list(text: str) -> list[int]:
+    """``"0,15000,30000"`` -> [0, 15000, 30000]: at least two strictly increasing env steps."""
+    try:
+        boundaries = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated env steps such as 0,15000,30000, got {text!r}") from None
+    if len(boundaries) < 2 or any(b <= a for a, b in itertools.pairwise(boundaries)):
+        raise argparse.ArgumentTypeError(f"expected at least two strictly increasing env steps, got {text!r}")
+    return boundaries
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("files", nargs="+", type=Path, help="stability.json files written by eadrl compare")
     parser.add_argument("--after-switch", action="store_true", help="also the curve metrics from EADRL's median switch")
+    parser.add_argument("--segments", type=boundary_list, help="also the dispersion across time between these steps")
     args = parser.parse_args()
     print("| env | runs | dispersion across time (goal: ratio <= 0.5) | maximum drawdown (goal: ratio <= 0.5) | final IQM "
           "(goal: at least TD3's lower bound) |")  # fmt: skip
@@ -111,6 +145,14 @@ def main() -> None:
                         f"{interval(mine)} vs {interval(theirs)}: {ratio:.2f}x, {'met' if ratio <= 0.5 else 'not met'}"
                     )
                 print(f"| {stability['env']} | {start:.0f} | {name} vs TD3 | " + " | ".join(cells) + " |")
+    if args.segments:
+        bounds = args.segments
+        print("\nDispersion across time by segment of the budget (env steps; mean over runs [95 % bootstrap interval]):\n")
+        print("| env | runs | " + " | ".join(f"{a}-{b}" for a, b in itertools.pairwise(bounds)) + " |")
+        print("|---|---|" + "---|" * (len(bounds) - 1))
+        for path, stability in stabilities:
+            for name, segments in sorted(segment_dispersion(stability, path.parent, bounds).items()):
+                print(f"| {stability['env']} | {name} | " + " | ".join(interval(segment) for segment in segments) + " |")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,52 @@
+"""``scripts/stability_goal.py``: the goal rows and the dispersion across time by segment, on a hand-made run tree."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "stability_goal.py"
+
+
+def _load_script():
+    spec = importlib.util.spec_from_file_location("stability_goal", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _run(env_dir: Path, label: str, seed: int, returns: list[float]) -> None:
+    """One finished run folder: one evaluation episode per 1,000 steps with the given returns."""
+    run = env_dir / label / f"seed_{seed}"
+    run.mkdir(parents=True)
+    rows = ["step,episode,seed,return"] + [f"{1000 * k},0,2000000,{r}" for k, r in enumerate(returns)]
+    (run / "evaluations.csv").write_text("\n".join(rows) + "\n")
+    (run / "done.json").write_text(json.dumps({"label": label, "seed": seed}))
+
+
+def test_segment_dispersion_is_the_iqr_of_each_segments_differences(tmp_path: Path) -> None:
+    # differences of run A: +0, +4, +0, +4 over 0-2000 and 2000-4000; run B: steady climbing by 2 (IQR 0)
+    _run(tmp_path, "X", 0, [0.0, 0.0, 4.0, 4.0, 8.0])
+    _run(tmp_path, "X", 1, [0.0, 2.0, 4.0, 6.0, 8.0])
+    module = _load_script()
+    segments = module.segment_dispersion({"algorithms": {"X": {}}}, tmp_path, [0, 2000, 4000])
+    # one segment of run A holds the differences {0, 4}: IQR (linear) = 2; run B's are {2, 2}: 0; mean over runs 1
+    assert [segment["mean"] for segment in segments["X"]] == pytest.approx([1.0, 1.0])
+
+
+def test_bad_segment_boundaries_are_refused_with_what_was_expected(tmp_path: Path) -> None:
+    (tmp_path / "stability.json").write_text("{}")
+    for bad in ("0", "0,0", "15000,0", "0,a"):
+        done = subprocess.run(
+            [sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), "--segments", bad],
+            capture_output=True,
+            text=True,
+        )
+        assert done.returncode == 2
+        assert "strictly increasing env steps" in done.stderr or "comma-separated env steps" in done.stderr
