@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.crash import centre_from_front
-from eadrl.envs.road.route import curve_speed_m_s, load_net
+from eadrl.envs.road.route import load_net
 from eadrl.envs.road.sensing import EGO_ID, NEIGHBOUR_SLOTS, NO_NEIGHBOUR, SIGNAL_RED, SIGNAL_YELLOW, Neighbour
 from eadrl.envs.road.task import RoadTask
 from eadrl.evaluation.policy import Policy
@@ -255,7 +255,8 @@ class IdmMobil(Policy):
     """IDM car following and MOBIL lane changing on the bicycle ego, along its route and stopping at red signals.
 
     Longitudinal: :func:`idm_acceleration` with the desired speed ``min(target_speed_m_s, lane speed limit)``, lowered
-    ahead of bends and turns to :func:`curve_speed_m_s` (:data:`CURVE_LATERAL_ACCEL_M_S2`, braking at IDM's ``b``),
+    ahead of bends and turns to the route's :meth:`~eadrl.envs.road.route.CurveSpeeds.speed_m_s`
+    (:data:`CURVE_LATERAL_ACCEL_M_S2`, braking at IDM's ``b``),
     behind the ``lead`` neighbour; also behind the target lane's leader while a lane change is under way (as
     highway-env's ``IDMVehicle`` does), behind :func:`path_leader` near and inside junctions
     (:data:`JUNCTION_GUARD_M`), and behind a standing virtual obstacle at the stop line of a red signal (or of a
@@ -310,7 +311,8 @@ class IdmMobil(Policy):
             self.target_lane = min(max(nearest, 0), route.n_lanes[edge] - 1)
         desired = max(min(cfg.target_speed_m_s, road.speed_limit_m_s), 0.1)
         reach = desired * desired / (2.0 * self.idm.comfort_decel_m_s2)
-        desired = min(desired, curve_speed_m_s(route, road.s_m, CURVE_LATERAL_ACCEL_M_S2, self.idm.comfort_decel_m_s2, reach))
+        curve_speed = route.curve_speeds.speed_m_s(road.s_m, CURVE_LATERAL_ACCEL_M_S2, self.idm.comfort_decel_m_s2, reach)
+        desired = min(desired, curve_speed)
         speed = road.speed_m_s
         # Standing obstacles: the stop line of a red signal (every lane), the end of a lane the route does not go
         # on from (this lane).

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -22,7 +21,7 @@ from eadrl.baselines.road import (
 )
 from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.envs import RoadEnv, RoadHighwayEnv, RoadIntersectionEnv
-from eadrl.envs.road.route import curve_speed_m_s
+from eadrl.envs.road.route import CurveSpeeds
 from eadrl.envs.road.sensing import SIGNAL_RED
 from eadrl.envs.road.task import RoadTask
 from eadrl.evaluation.policy import Policy
@@ -92,11 +91,11 @@ def test_curve_speed_by_hand() -> None:
     # one sample with curvature 0.01 1/m (radius 100 m) 50 m ahead: sqrt(3 * 100 + 2 * 2 * 50) = sqrt(500) m/s
     s_m = np.arange(0.0, 101.0)
     curvature = np.where(s_m == 50.0, 0.01, 0.0)
-    route = SimpleNamespace(s_m=s_m, curvature_1_m=curvature)
-    assert curve_speed_m_s(route, 0.0, 3.0, 2.0, 60.0) == pytest.approx(math.sqrt(500.0))  # type: ignore[arg-type]
-    assert curve_speed_m_s(route, 50.0, 3.0, 2.0, 60.0) == pytest.approx(math.sqrt(300.0))  # type: ignore[arg-type]
-    assert curve_speed_m_s(route, 0.0, 3.0, 2.0, 40.0) == math.inf  # type: ignore[arg-type]  # beyond the reach
-    assert curve_speed_m_s(route, 60.0, 3.0, 2.0, 40.0) == math.inf  # type: ignore[arg-type]  # behind
+    speeds = CurveSpeeds(s_m, curvature)
+    assert speeds.speed_m_s(0.0, 3.0, 2.0, 60.0) == pytest.approx(math.sqrt(500.0))
+    assert speeds.speed_m_s(50.0, 3.0, 2.0, 60.0) == pytest.approx(math.sqrt(300.0))
+    assert speeds.speed_m_s(0.0, 3.0, 2.0, 40.0) == math.inf  # beyond the reach
+    assert speeds.speed_m_s(60.0, 3.0, 2.0, 40.0) == math.inf  # behind
 
 
 def test_bad_parameters_and_settings() -> None:

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from shapely.geometry import LineString
 
 #: spacing of the resampled reference line [m]
@@ -219,6 +220,10 @@ class RouteGeometry:
         self.lane_position_list: list[float] = self.lane_position.tolist()
         self.edge_start_s_m = np.array(starts)
         self.edge_end_s_m = np.array(ends)
+        self.edge_start_list: list[float] = self.edge_start_s_m.tolist()
+        self.edge_end_list: list[float] = self.edge_end_s_m.tolist()
+        #: the highest speeds for the bends ahead
+        self.curve_speeds = CurveSpeeds(self.s_m, self.curvature_1_m)
         self.junctions: tuple[Junction, ...] = tuple(
             Junction(node.getID(), self.edges[k], self.edges[k + 1], ends[k], starts[k + 1], tls, links)
             for k, (node, links, tls) in enumerate(self._junction_parts)
@@ -243,6 +248,11 @@ class RouteGeometry:
                 lane = c.getFromLane().getIndex()
                 ends[lane] = max(ends[lane], self.usable_end_s_m[k + 1][c.getToLane().getIndex()])
             self.usable_end_s_m[k] = ends
+        #: route edge index -> per lane index: the signed lane changes to the nearest lane that goes on farthest
+        self._guidance_change: list[list[int]] = [
+            [min((j - lane for j, end in enumerate(ends) if end >= max(ends) - 1e-6), key=abs) for lane in range(len(ends))]
+            for ends in self.usable_end_s_m
+        ]
 
     def lane_guidance(self, edge_index: int, lane: int, s_m: float) -> tuple[int, float]:
         """Lane changes needed to stay on the route, and the distance left to make them.
@@ -254,9 +264,7 @@ class RouteGeometry:
         """
         ends = self.usable_end_s_m[edge_index]
         lane = min(max(lane, 0), len(ends) - 1)
-        best = max(ends)
-        change = min((j - lane for j, end in enumerate(ends) if end >= best - 1e-6), key=abs)
-        return change, max(ends[lane] - s_m, 0.0)
+        return self._guidance_change[edge_index][lane], max(ends[lane] - s_m, 0.0)
 
     def next_lane(self, edge_index: int, lane: int) -> int:
         """The lane of route edge ``edge_index + 1`` reached from ``lane`` of edge ``edge_index`` (from the nearest lane
@@ -298,9 +306,13 @@ class RouteGeometry:
         along = min(max(self._s[k] + c * dx + s * dy, 0.0), self.length_m)
         return along, c * dy - s * dx, k
 
+    def sample_index(self, s_m: float) -> int:
+        """Index of the sample nearest arc length ``s_m`` (clamped to the line)."""
+        return min(max(int(s_m / STEP_M + 0.5), 0), len(self._s) - 1)
+
     def at(self, values: list[float], s_m: float) -> float:
         """Value of a per-sample list (:attr:`heading_list`, :attr:`curvature_list`) at arc length ``s_m`` (clamped)."""
-        return values[min(max(int(s_m / STEP_M + 0.5), 0), len(values) - 1)]
+        return values[self.sample_index(s_m)]
 
     def next_junction(self, s_m: float) -> Junction | None:
         """The first junction not yet left at arc length ``s_m`` (the one inside which the ego may be)."""
@@ -309,9 +321,10 @@ class RouteGeometry:
 
     def locate(self, s_m: float) -> tuple[int, float]:
         """Route edge index and position along it [m] of arc length ``s_m`` (junction gaps go to the next edge)."""
-        k = int(np.searchsorted(self.edge_end_s_m, s_m, side="left"))
-        k = min(k, len(self.edges) - 1)
-        return k, float(min(max(s_m - self.edge_start_s_m[k], 0.0), self.edge_end_s_m[k] - self.edge_start_s_m[k]))
+        ends = self.edge_end_list
+        k = min(bisect.bisect_left(ends, s_m), len(ends) - 1)
+        start = self.edge_start_list[k]
+        return k, min(max(s_m - start, 0.0), ends[k] - start)
 
 
 class _Polyline:
@@ -393,16 +406,35 @@ def _extend_edge(line: _Polyline, edge: Any, entry: int, leave: int, lane_marks:
     return start
 
 
-def curve_speed_m_s(route: RouteGeometry, s_m: float, lateral_accel_m_s2: float, decel_m_s2: float, reach_m: float) -> float:
-    """Highest speed at arc length ``s_m`` from which a car braking at ``decel_m_s2`` takes every bend within ``reach_m``
-    ahead at no more than ``lateral_accel_m_s2``: ``min_j sqrt(a_lat / |kappa_j| + 2 b d_j)`` over the route's samples
-    ``j`` at distances ``d_j`` in [0, reach] (``inf`` on a straight) [m/s]."""
-    first = min(max(int(s_m / STEP_M), 0), len(route.s_m) - 1)
-    last = min(int((s_m + reach_m) / STEP_M) + 1, len(route.s_m) - 1)
-    curvature = np.abs(route.curvature_1_m[first : last + 1])
-    if not curvature.any():
-        return math.inf
-    ahead = np.maximum(route.s_m[first : last + 1] - s_m, 0.0)
-    with np.errstate(divide="ignore"):
-        squared = lateral_accel_m_s2 / curvature + 2.0 * decel_m_s2 * ahead
-    return float(math.sqrt(squared.min()))
+class CurveSpeeds:
+    """The highest speed from which a car braking at ``decel_m_s2`` takes every bend within ``reach_m`` ahead at no more
+    than ``lateral_accel_m_s2``, along a line sampled every :data:`STEP_M`.
+
+    :param s_m: arc length of the samples [m]
+    :param curvature_1_m: curvature at the samples [1/m]
+    """
+
+    def __init__(self, s_m: NDArray[np.float64], curvature_1_m: NDArray[np.float64]) -> None:
+        self.s_m = np.asarray(s_m, dtype=np.float64)
+        self.abs_curvature_1_m = np.abs(np.asarray(curvature_1_m, dtype=np.float64))
+        #: bent samples (non-zero curvature) before sample j, at j (a window without any is straight)
+        self._bent_before: list[int] = [0, *np.cumsum(self.abs_curvature_1_m != 0.0).tolist()]
+        self._ratios: dict[float, NDArray[np.float64]] = {}  # lateral acceleration -> a_lat / |kappa| per sample
+
+    def speed_m_s(self, s_m: float, lateral_accel_m_s2: float, decel_m_s2: float, reach_m: float) -> float:
+        """``min_j sqrt(a_lat / |kappa_j| + 2 b d_j)`` over the samples ``j`` at distances ``d_j`` in [0, reach] from
+        ``s_m`` (``inf`` on a straight) [m/s]."""
+        n = len(self._bent_before) - 1
+        first = min(max(int(s_m / STEP_M), 0), n - 1)
+        last = min(int((s_m + reach_m) / STEP_M) + 1, n - 1)
+        if self._bent_before[last + 1] <= self._bent_before[first]:
+            return math.inf
+        ratio = self._ratios.get(lateral_accel_m_s2)
+        if ratio is None:
+            with np.errstate(divide="ignore"):
+                ratio = self._ratios[lateral_accel_m_s2] = lateral_accel_m_s2 / self.abs_curvature_1_m
+        squared = self.s_m[first : last + 1] - s_m
+        np.maximum(squared, 0.0, out=squared)
+        squared *= 2.0 * decel_m_s2
+        squared += ratio[first : last + 1]
+        return math.sqrt(squared.min())

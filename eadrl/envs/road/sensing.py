@@ -1,6 +1,9 @@
 """What the ego perceives after a SUMO step, as one record (:class:`Perception`), and the sensor that reads it.
 
-Everything the observation, the reward, the metrics and the baselines use comes from here, read once per SUMO step:
+Everything the observation, the reward, the metrics and the baselines use comes from here. What the reward, the
+metrics, the controllers and the crash check need is read after every SUMO step (:meth:`Sensor.sense`); what only
+the observation and the trace read -- the neighbours beside and behind, the nearest cars in the ego's frame, the
+junction ahead -- once per decision, at its last SUMO step (:meth:`Sensor.complete`):
 
 * **Route frame**: the ego's front bumper projected on the route's reference line
   (:class:`~eadrl.envs.road.route.RouteGeometry`): progress, heading error, curvature, and the lateral offset from
@@ -11,8 +14,9 @@ Everything the observation, the reward, the metrics and the baselines use comes 
   lane continuation, SUMO's "best lanes" from the network's connections), and the highest speed from which the
   bends and turns ahead can be taken at :data:`ADVISORY_LATERAL_ACCEL_M_S2`.
 * **Neighbours along the lanes** (SUMO's leader / follower / neighbour searches: bumper-to-bumper gaps, relative
-  speeds and TTC), and **the nearest cars by distance** in the ego's frame (relative position, heading, speed and
-  length), crossing and oncoming traffic included, from the context subscription around the ego.
+  speeds -- from the context subscription when within its range -- and TTC), and **the nearest cars by distance**
+  in the ego's frame (relative position, heading, speed and length), crossing and oncoming traffic included, from
+  the context subscription around the ego.
 * **Conflicts** of every kind (lead, follow, crossing, oncoming) with their TTC, and post-encroachment times
   (:mod:`eadrl.envs.road.conflicts`).
 * **Junction and signal** ahead, **contact** (SUMO's collision report or overlapping footprints, typed from
@@ -33,7 +37,7 @@ from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.conflicts import CarState, ConflictSnapshot, ConflictTracker
 from eadrl.envs.road.crash import centre_from_front, classify_crash
-from eadrl.envs.road.route import LaneInfo, RouteGeometry, curve_speed_m_s
+from eadrl.envs.road.route import LaneInfo, RouteGeometry
 
 EGO_ID = "ego"
 #: context-subscription radius around the ego: footprint overlap, the nearest cars and conflicts [m]
@@ -94,7 +98,11 @@ class NearbyCar(NamedTuple):
 
 @dataclass(slots=True)
 class Perception:
-    """The ego's surroundings after one SUMO step (see the module docstring). Distances [m], speeds [m/s]."""
+    """The ego's surroundings after one SUMO step (see the module docstring). Distances [m], speeds [m/s].
+
+    :meth:`Sensor.sense` fills what every SUMO step needs (the reward, the metrics, the controllers, contact);
+    :meth:`Sensor.complete` adds what only the observation and the trace read (:attr:`complete` then True).
+    """
 
     s_m: float = 0.0  #: arc length of the front bumper along the route
     route_lateral_m: float = 0.0  #: distance of the front bumper left of the reference line
@@ -113,16 +121,19 @@ class Perception:
     route_lane_change: int = 0  #: lane changes needed to stay on the route, positive left
     route_lane_distance_m: float = 0.0  #: distance left before the ego's lane leaves the route
     advisory_speed_m_s: float = math.inf  #: highest speed for the bends and turns ahead
-    neighbours: list[Neighbour] = field(default_factory=list)  #: :data:`NEIGHBOUR_SLOTS`
-    nearby: list[NearbyCar] = field(default_factory=list)  #: nearest first
+    lead: Neighbour = NO_NEIGHBOUR  #: the leader in the ego's lane (slot ``lead``)
+    nearest_distance_m: float = math.inf  #: centre distance of the nearest car within :data:`SENSING_RANGE_M`
     conflicts: ConflictSnapshot | None = None
-    junction_distance_m: float = 0.0
-    signal_state: float = SIGNAL_NONE
     off_road: bool = False
     crash_partner: str = ""  #: the car the ego touches ("" if none)
     crash_type: str = ""
     crash_sector: str = ""
     sumo_collision_type: str = ""
+    complete: bool = False  #: the fields below are filled
+    neighbours: list[Neighbour] = field(default_factory=list)  #: :data:`NEIGHBOUR_SLOTS`
+    nearby: list[NearbyCar] = field(default_factory=list)  #: nearest first
+    junction_distance_m: float = 0.0
+    signal_state: float = SIGNAL_NONE
 
 
 class Sensor:
@@ -137,6 +148,8 @@ class Sensor:
     def __init__(self, route: RouteGeometry, lanes: dict[str, LaneInfo], params: BicycleParams, config: RoadConfig) -> None:
         self.route, self.lanes, self.params, self.config = route, lanes, params, config
         self.conflicts = ConflictTracker()
+        #: half the ego's diagonal: cars whose centres are farther than this plus their own half diagonal do not touch
+        self._reach_m = 0.5 * math.hypot(params.length_m, params.width_m)
         self.reset(2.5)
 
     def reset(self, ego_min_gap_m: float) -> None:
@@ -144,25 +157,32 @@ class Sensor:
         self.ego_min_gap_m = ego_min_gap_m
         self._hint = -1
         self._route_edge = ""
+        self._route_lane = ""
         self._min_gaps: dict[str, float] = {}
+        self._ego = CarState(0.0, 0.0, 0.0, 0.0, self.params.length_m, self.params.width_m)
+        self._cars: dict[str, dict[int, Any]] = {}
+        self._others: dict[str, CarState] = {}
         self.conflicts.reset()
 
     def sense(self, api: Any, bicycle: KinematicBicycle, time_s: float) -> Perception:
-        """The ego's perception after the SUMO step just taken (``time_s`` episode time [s])."""
+        """What every SUMO step needs of the ego's perception after the step just taken (``time_s`` episode time [s]);
+        :meth:`complete` adds the rest while the simulation is still at that step."""
         cfg, route, b = self.config, self.route, bicycle
         p = Perception()
-        p.s_m, p.route_lateral_m, self._hint = route.project(b.front_x_m, b.front_y_m, self._hint)
-        p.heading_error_rad = math.remainder(b.heading_rad - route.at(route.heading_list, p.s_m), math.tau)
-        p.curvature_1_m = route.at(route.curvature_list, p.s_m)
-        p.curvature_ahead_1_m = route.at(route.curvature_list, p.s_m + cfg.curvature_preview_m)
+        s, lateral, self._hint = route.project(b.front_x_m, b.front_y_m, self._hint)
+        p.s_m, p.route_lateral_m = s, lateral
+        sample = route.sample_index(s)
+        p.heading_error_rad = math.remainder(b.heading_rad - route.heading_list[sample], math.tau)
+        p.curvature_1_m = route.curvature_list[sample]
+        p.curvature_ahead_1_m = route.at(route.curvature_list, s + cfg.curvature_preview_m)
         p.speed_m_s = b.speed_m_s
-        self._route_frame(p)
+        position = self._route_frame(p, route.lane_position_list[sample])
         vehicle = api.vehicle
         p.lane_id = vehicle.getLaneID(EGO_ID)
         info = self.lanes.get(p.lane_id)
         # SUMO maps no lane to a car it cannot place on one, but also, for a step, to one exactly at the joint of an
         # internal lane and the next edge: off the network counts as off-road only outside the route edge's lanes
-        p.off_road = info is None and not -0.5 <= self._lane_position <= route.n_lanes[route.edges[p.edge_index]] - 0.5
+        p.off_road = info is None and not -0.5 <= position <= route.n_lanes[route.edges[p.edge_index]] - 0.5
         if info is not None:
             p.speed_limit_m_s = info.speed_limit_m_s
             if not p.lane_id.startswith(":"):
@@ -174,42 +194,79 @@ class Sensor:
                 self._keep_route(vehicle, p.lane_id)
         limit = p.speed_limit_m_s or b.params.max_speed_m_s
         p.advisory_speed_m_s = min(
-            curve_speed_m_s(route, p.s_m, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M), limit
+            route.curve_speeds.speed_m_s(s, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M), limit
         )
-        p.neighbours = self._lane_neighbours(vehicle, p)
-        self._junction(api, p)
-        self._surroundings(api, b, time_s, p)
+        cars = api.vehicle.getContextSubscriptionResults(EGO_ID) or {}
+        found = vehicle.getLeader(EGO_ID, cfg.observation_range_m)
+        if found and found[0]:  # TraCI: None, libsumo: ("", -1)
+            p.lead = self._neighbour(vehicle, cars, found[0], found[1], True, p.speed_m_s)
+        self._surroundings(api, b, time_s, p, cars)
         return p
 
-    def _route_frame(self, p: Perception) -> None:
-        """Route-frame lane, lateral offset from its centre, lanes either side and the route guidance."""
-        route = self.route
-        p.edge_index = k = route.locate(p.s_m)[0]
+    def complete(self, api: Any, p: Perception) -> None:
+        """Add the neighbours, the nearest cars and the junction ahead to ``p``, the perception of the SUMO step the
+        simulation is at (the observation and the trace read them; the reward and the metrics do not)."""
+        if p.complete:
+            return
+        p.neighbours = self._lane_neighbours(api.vehicle, p)
+        p.nearby = self._nearby()
+        self._junction(api, p)
+        p.complete = True
+
+    def _route_frame(self, p: Perception, line_lane: float) -> float:
+        """Route-frame lane, lateral offset from its centre, lanes either side and the route guidance; the fractional
+        lane index of the front bumper (``line_lane``: the reference line's, at the ego)."""
+        route, s = self.route, p.s_m
+        p.edge_index = k = route.locate(s)[0]
         edge = route.edges[k]
         n = route.n_lanes[edge]
-        if k > 0 and p.s_m < route.edge_start_s_m[k]:  # inside a junction: lanes of either edge
+        inside = k > 0 and s < route.edge_start_list[k]  # inside a junction: lanes of either edge
+        if inside:
             n = max(n, route.n_lanes[route.edges[k - 1]])
-        p.lane_width_m = route.lane_width_m[edge]
-        self._lane_position = position = route.lane_of(p.s_m, p.route_lateral_m)
-        if k > 0 and p.s_m < route.edge_start_s_m[k]:
+        p.lane_width_m = width = route.lane_width_m[edge]
+        position = line_lane + p.route_lateral_m / width  # RouteGeometry.lane_of
+        if inside:
             # inside a junction the lanes run parallel to the reference line (its lane index goes from the lane it
             # leaves to the lane it enters): count whole lane widths from the line, continuous at both ends
-            shift = round(p.route_lateral_m / p.lane_width_m)
-            p.lane_index = min(max(round(route.at(route.lane_position_list, p.s_m)) + shift, 0), n - 1)
-            p.lateral_offset_m = p.route_lateral_m - shift * p.lane_width_m
+            shift = round(p.route_lateral_m / width)
+            p.lane_index = min(max(round(line_lane) + shift, 0), n - 1)
+            p.lateral_offset_m = p.route_lateral_m - shift * width
         else:
             p.lane_index = min(max(round(position), 0), n - 1)
-            p.lateral_offset_m = (position - p.lane_index) * p.lane_width_m
+            p.lateral_offset_m = (position - p.lane_index) * width
         p.lanes_left, p.lanes_right = float(n - 1 - p.lane_index), float(p.lane_index)
-        p.route_lane_change, p.route_lane_distance_m = route.lane_guidance(k, p.lane_index, p.s_m)
+        p.route_lane_change, p.route_lane_distance_m = route.lane_guidance(k, p.lane_index, s)
+        return position
+
+    def _neighbour(
+        self, vehicle: Any, cars: dict[str, dict[int, Any]], other: str, distance_m: float, leads: bool, speed_m_s: float
+    ) -> Neighbour:
+        """The neighbour slot of car ``other`` found ``distance_m`` ahead (``leads``) or behind along the lanes (SUMO's
+        distance from the ego's front plus its minGap, or from the other's front plus its minGap)."""
+        values = cars.get(other)
+        other_speed = vehicle.getSpeed(other) if values is None else values[tc.VAR_SPEED]
+        if leads:
+            gap = distance_m + self.ego_min_gap_m
+        else:
+            min_gap = self._min_gaps.get(other)
+            if min_gap is None:
+                min_gap = self._min_gaps[other] = vehicle.getMinGap(other)
+            gap = distance_m + min_gap
+        closing = speed_m_s - other_speed if leads else other_speed - speed_m_s
+        ttc = 0.0 if gap <= 0.0 else gap / closing if closing > 0.0 else math.inf
+        return Neighbour(other, gap, other_speed - speed_m_s, ttc)
 
     def _lane_neighbours(self, vehicle: Any, p: Perception) -> list[Neighbour]:
         """Leader and follower in the ego's lane and either side (SUMO's searches along the lanes)."""
         far = self.config.observation_range_m
+        cars = self._cars
         neighbours = []
         for _, mode, leads in NEIGHBOUR_SLOTS:
             if mode is None:
-                found = vehicle.getLeader(EGO_ID, far) if leads else vehicle.getFollower(EGO_ID, far)
+                if leads:
+                    neighbours.append(p.lead)
+                    continue
+                found = vehicle.getFollower(EGO_ID, far)
                 if not found or not found[0]:  # TraCI: None, libsumo: ("", -1)
                     neighbours.append(NO_NEIGHBOUR)
                     continue
@@ -221,17 +278,7 @@ class Sensor:
                     neighbours.append(NO_NEIGHBOUR)
                     continue
                 other, distance = pairs[0] if len(pairs) == 1 else min(pairs, key=_by_distance)
-            other_speed = vehicle.getSpeed(other)
-            if leads:
-                gap = distance + self.ego_min_gap_m
-            else:
-                min_gap = self._min_gaps.get(other)
-                if min_gap is None:
-                    min_gap = self._min_gaps[other] = vehicle.getMinGap(other)
-                gap = distance + min_gap
-            closing = p.speed_m_s - other_speed if leads else other_speed - p.speed_m_s
-            ttc = 0.0 if gap <= 0.0 else gap / closing if closing > 0.0 else math.inf
-            neighbours.append(Neighbour(other, gap, other_speed - p.speed_m_s, ttc))
+            neighbours.append(self._neighbour(vehicle, cars, other, distance, leads, p.speed_m_s))
         return neighbours
 
     def _junction(self, api: Any, p: Perception) -> None:
@@ -256,6 +303,9 @@ class Sensor:
 
     def _keep_route(self, vehicle: Any, lane_id: str) -> None:
         """Give the ego its route back when ``moveToXY`` replaced it (after leaving the route's lanes)."""
+        if lane_id == self._route_lane:
+            return
+        self._route_lane = lane_id
         edge = lane_id.rsplit("_", 1)[0]
         if edge == self._route_edge:
             return
@@ -266,37 +316,35 @@ class Sensor:
             if tuple(vehicle.getRoute(EGO_ID))[vehicle.getRouteIndex(EGO_ID) :] != remaining:
                 vehicle.setRoute(EGO_ID, list(remaining))
 
-    def _surroundings(self, api: Any, b: KinematicBicycle, time_s: float, p: Perception) -> None:
-        """The nearest cars, conflicts, and contact: SUMO reports a collision of the ego, or the footprints overlap."""
+    def _surroundings(
+        self, api: Any, b: KinematicBicycle, time_s: float, p: Perception, cars: dict[str, dict[int, Any]]
+    ) -> None:
+        """The nearest car's distance, conflicts, and contact: SUMO reports a collision of the ego, or the footprints
+        overlap. ``cars``: the context subscription's variables of the cars around the ego."""
         prm = self.params
-        ego_xy = (b.x_m, b.y_m)
-        c, s = math.cos(b.heading_rad), math.sin(b.heading_rad)
-        poses: dict[str, tuple[tuple[float, float], float]] = {}
+        ex, ey, eh = b.x_m, b.y_m, b.heading_rad
         others: dict[str, CarState] = {}
-        nearby = []
+        nearest = math.inf
         touching: list[tuple[float, str]] = []
-        reach = 0.5 * math.hypot(prm.length_m, prm.width_m)
-        for vid, values in (api.vehicle.getContextSubscriptionResults(EGO_ID) or {}).items():
+        reach = self._reach_m
+        for vid, values in cars.items():
             if vid == EGO_ID:
                 continue
             heading = math.radians(90.0 - values[tc.VAR_ANGLE])
             length, width = values[tc.VAR_LENGTH], values[tc.VAR_WIDTH]
             front_x, front_y = values[tc.VAR_POSITION]
-            centre = centre_from_front(front_x, front_y, heading, length)
-            poses[vid] = (centre, heading)
-            speed = values[tc.VAR_SPEED]
-            others[vid] = CarState(centre[0], centre[1], heading, speed, length, width)
-            dx, dy = centre[0] - ego_xy[0], centre[1] - ego_xy[1]
-            distance = math.hypot(dx, dy)
-            relative = math.remainder(heading - b.heading_rad, math.tau)
-            nearby.append(NearbyCar(vid, distance, c * dx + s * dy, c * dy - s * dx, relative, speed, length))
+            x, y = centre_from_front(front_x, front_y, heading, length)
+            others[vid] = CarState(x, y, heading, values[tc.VAR_SPEED], length, width)
+            distance = math.hypot(x - ex, y - ey)
+            if distance < nearest:
+                nearest = distance
             if distance <= reach + 0.5 * math.hypot(length, width) and rectangles_overlap(
-                ego_xy, b.heading_rad, prm.length_m, prm.width_m, centre, heading, length, width
+                (ex, ey), eh, prm.length_m, prm.width_m, (x, y), heading, length, width
             ):
                 touching.append((distance, vid))
-        nearby.sort(key=_by_distance)
-        p.nearby = nearby
-        ego = CarState(b.x_m, b.y_m, b.heading_rad, b.speed_m_s, prm.length_m, prm.width_m)
+        p.nearest_distance_m = nearest
+        self._cars, self._others = cars, others
+        self._ego = ego = CarState(ex, ey, eh, b.speed_m_s, prm.length_m, prm.width_m)
         p.conflicts = self.conflicts.update(time_s, ego, others)
         reported = []
         if api.simulation.getCollidingVehiclesNumber():
@@ -307,11 +355,25 @@ class Sensor:
             partner = min(touching)[1]
         else:
             partner = reported[0].victim if reported[0].collider == EGO_ID else reported[0].collider
-        if partner not in poses:  # reported by SUMO but outside the context radius: read its pose
+        if partner in others:
+            car = others[partner]
+            centre, heading = (car.x_m, car.y_m), car.heading_rad
+        else:  # reported by SUMO but outside the context radius: read its pose
             heading = math.radians(90.0 - api.vehicle.getAngle(partner))
             front_x, front_y = api.vehicle.getPosition(partner)
-            poses[partner] = (centre_from_front(front_x, front_y, heading, api.vehicle.getLength(partner)), heading)
-        centre, heading = poses[partner]
-        p.crash_type, p.crash_sector = classify_crash(ego_xy, b.heading_rad, prm.length_m, prm.width_m, centre, heading)
+            centre = centre_from_front(front_x, front_y, heading, api.vehicle.getLength(partner))
+        p.crash_type, p.crash_sector = classify_crash((ex, ey), eh, prm.length_m, prm.width_m, centre, heading)
         p.crash_partner = partner
         p.sumo_collision_type = next((col.type for col in reported if partner in (col.collider, col.victim)), "")
+
+    def _nearby(self) -> list[NearbyCar]:
+        """The cars of the last :meth:`sense` in the ego's frame then, nearest first."""
+        ex, ey, eh = self._ego.x_m, self._ego.y_m, self._ego.heading_rad
+        c, s = math.cos(eh), math.sin(eh)
+        nearby = []
+        for vid, (x, y, heading, speed, length, _) in self._others.items():
+            dx, dy = x - ex, y - ey
+            relative = math.remainder(heading - eh, math.tau)
+            nearby.append(NearbyCar(vid, math.hypot(dx, dy), c * dx + s * dy, c * dy - s * dx, relative, speed, length))
+        nearby.sort(key=_by_distance)
+        return nearby

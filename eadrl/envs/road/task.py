@@ -77,7 +77,7 @@ from eadrl.envs.road.networks import (
     ego_route_edges,
     traffic_window_problem,
 )
-from eadrl.envs.road.route import STEP_M, LaneInfo, RouteGeometry, curve_speed_m_s, lane_table
+from eadrl.envs.road.route import STEP_M, LaneInfo, RouteGeometry, lane_table
 from eadrl.envs.road.scenarios import Scenario, scenario_choices
 from eadrl.envs.road.sensing import (
     ADVISORY_DECEL_M_S2,
@@ -453,8 +453,10 @@ class RoadTask(NavigationTask):
         self._fresh_meta = False
         self._outcome: str | None = None
         self._sense()
+        self._complete_perception()  # before the scenario changes the traffic
         self.scenario.setup(self, rng)
         self._advance(0.0, 0.0)
+        self._complete_perception()
         self._outcome = None  # a contact at the start is found again by the first step
         self.crash_type = self.crash_partner = self.sumo_collision_type = self.crash_sector = ""
         self.s_start_m = self.s_m
@@ -567,6 +569,7 @@ class RoadTask(NavigationTask):
             self._book_metrics(dt)
             if self._outcome is not None:
                 break
+        self._complete_perception()
         self.step_index += 1
         self._terms = np.array([terms]) / max(done, 1)  # the mean over the SUMO steps of the decision
         names = self.reward_term_names
@@ -614,6 +617,11 @@ class RoadTask(NavigationTask):
         self.jerk_m_s3 = math.hypot((b.accel_m_s2 - previous_accel) / dt, (self.lateral_accel_m_s2 - previous_lateral) / dt)
         self._sense()
         return True
+
+    def _complete_perception(self) -> None:
+        """Add what the observation and the trace read to the last SUMO step's perception (SUMO is still at that step:
+        nothing has moved since, or the ego could not be moved)."""
+        self.sensor.complete(self.api, self.perception)
 
     def _commands(self, action: list[float]) -> tuple[float, float]:
         """Acceleration [m/s^2] and steering angle [rad] commands of a normalised action."""
@@ -666,8 +674,8 @@ class RoadTask(NavigationTask):
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * speed):
                 self.target_lane += 1 if change > 0 else -1
         # the advisory speed half a second ahead: the speed loop's lag
-        advisory = curve_speed_m_s(
-            route, self.s_m + speed * META_SPEED_LEAD_S, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M
+        advisory = route.curve_speeds.speed_m_s(
+            self.s_m + speed * META_SPEED_LEAD_S, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M
         )
         wanted = min(self.meta_speed_m_s, self.speed_limit_m_s * 1.1, advisory)
         gain = META_SPEED_GAIN_1_S if speed <= wanted else META_BRAKE_GAIN_1_S
@@ -748,7 +756,7 @@ class RoadTask(NavigationTask):
         excess_lateral = self.lateral_accel_m_s2 - speed * speed * perception.curvature_1_m
         comfort = -min((self.bicycle.accel_m_s2**2 + excess_lateral**2) / cfg.comfort_accel_m_s2**2, 1.0)
         jerk = -min((self.jerk_m_s3 / cfg.comfort_jerk_m_s3) ** 2, 1.0)
-        lead = perception.neighbours[1]
+        lead = perception.lead
         headway = lead.gap_m / speed if speed > 0.1 else math.inf
         ttc = min(lead.ttc_s, self._conflict_ttc("crossing"), self._conflict_ttc("oncoming"))
         danger = max(0.0, 1.0 - ttc / cfg.safe_ttc_s, 1.0 - headway / cfg.safe_headway_s)
@@ -761,10 +769,10 @@ class RoadTask(NavigationTask):
 
     def _book_metrics(self, dt: float) -> None:
         m, b, perception = self.metrics, self.bicycle, self.perception
-        lead = perception.neighbours[1]
+        lead = perception.lead
         m["min_ttc_s"] = min(m["min_ttc_s"], lead.ttc_s, *(self._conflict_ttc(k) for k in ("lead", "crossing", "oncoming")))
         m["min_gap_m"] = min(m["min_gap_m"], lead.gap_m)
-        m["min_distance_m"] = min(m["min_distance_m"], perception.nearby[0].distance_m if perception.nearby else math.inf)
+        m["min_distance_m"] = min(m["min_distance_m"], perception.nearest_distance_m)
         m["sum_speed"] += b.speed_m_s
         m["sum_abs_lateral"] += abs(self.lateral_offset_m)
         m["max_abs_yaw_rate"] = max(m["max_abs_yaw_rate"], abs(b.yaw_rate_rad_s))
@@ -773,9 +781,15 @@ class RoadTask(NavigationTask):
         m["sumo_steps"] += 1
 
     def _sense(self) -> None:
-        """Read the ego's perception after a step; a contact or leaving the road sets the outcome."""
+        """Read the ego's perception after a step; a contact or leaving the road sets the outcome.
+
+        What only the observation and the trace read is added at the end of the decision (:meth:`_complete_perception`);
+        with SUMO driving, at once (the ego may leave the simulation in the next SUMO step).
+        """
         self.time_s = self.api.simulation.getTime() - self.start_time_s
         self.perception = perception = self.sensor.sense(self.api, self.bicycle, self.time_s)
+        if self.sumo_drives:
+            self.sensor.complete(self.api, perception)
         if perception.crash_partner:
             self.crash_type, self.crash_sector = perception.crash_type, perception.crash_sector
             self.crash_partner, self.sumo_collision_type = perception.crash_partner, perception.sumo_collision_type
@@ -822,7 +836,7 @@ class RoadTask(NavigationTask):
 
     def trace_rows(self) -> list[dict[str, float | int | str]]:
         b, perception = self.bicycle, self.perception
-        lead = perception.neighbours[1]
+        lead = perception.lead
         nearest = perception.nearby[0] if perception.nearby else None
         return [
             {
