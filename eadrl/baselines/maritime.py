@@ -82,6 +82,7 @@ class LineOfSight(Policy):
     """
 
     name = "los"
+    reads_simulator = False  # the zero action, whatever the state
 
     def predict(self, observations: NDArray[np.float32], task: NavigationTask) -> NDArray[np.float64]:
         sea = _maritime_task(observations, task)

@@ -31,6 +31,10 @@ class Policy(ABC):
     name: str = "policy"
     #: config settings the env needs for this policy
     env_overrides: ClassVar[Mapping[str, Any]] = {}
+    #: whether :meth:`predict` reads the simulator's live state through ``task`` (classical controllers do); a policy
+    #: that reads only the observations and the task's declarations can drive the scenes of a batched env, whose
+    #: per-scene tasks are not updated step by step
+    reads_simulator: ClassVar[bool] = True
 
     def reset(self, task: NavigationTask) -> None:  # noqa: B027 - optional hook: most policies keep no episode state
         """Called after every env reset, before the first :meth:`predict` of the episode."""
@@ -46,6 +50,8 @@ class ConstantPolicy(Policy):
 
     :param action: the action, every entry in [-1, 1]
     """
+
+    reads_simulator = False
 
     def __init__(self, action: NDArray[np.float64] | list[float]) -> None:
         self.action = np.asarray(action, dtype=np.float64)
@@ -77,6 +83,8 @@ class ModelPolicy(Policy):
     :param source: where the model came from (the path), for messages
     :param retrain: the command that trains a replacement, for messages (None: a generic hint)
     """
+
+    reads_simulator = False
 
     def __init__(self, model: Any, name: str, source: str | None = None, retrain: str | None = None) -> None:
         self.model = model

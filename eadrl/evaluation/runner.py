@@ -1,7 +1,10 @@
 """Run a policy on a suite's episodes and collect traces and per-episode metrics.
 
 Episodes of a suite that share an env (same id and config) run in one env, one after the other, so a road suite
-opens one SUMO simulation per env (libsumo runs one per process). Policies act deterministically.
+opens one SUMO simulation per env (libsumo runs one per process). Policies act deterministically. Where the env is a
+one-vessel sea env a :class:`~eadrl.envs.maritime.batched.BatchedSeaEnv` can carry and the policy reads no simulator
+state (:attr:`~eadrl.evaluation.policy.Policy.reads_simulator`), the episodes run many at a time in one batched env
+(:func:`run_batched_episodes`), with exactly the results of the one-at-a-time path.
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pandas as pd
+from gymnasium.vector import AutoresetMode
 
+from eadrl.envs.common.env import NavigationEnv
 from eadrl.envs.common.parallel import ParallelNavigationEnv
 from eadrl.envs.common.task import NavigationTask
 from eadrl.evaluation.metrics import road_episode_row, sea_episode_row
@@ -103,6 +108,83 @@ def run_episode(
     return EpisodeResult(_metric_rows(task, episodes, steps), steps)
 
 
+def runs_batched(env_id: str, config: Mapping[str, Any], policy: Policy) -> bool:
+    """Whether :func:`run_batched_episodes` can run ``policy``'s episodes of ``env_id`` with ``config``: a one-vessel sea
+    env that :class:`~eadrl.envs.maritime.batched.BatchedSeaEnv` batches, and a policy that reads no simulator state."""
+    from eadrl.envs.maritime.batched import SUPPORTED_ENVS, batches
+
+    single = env_id in SUPPORTED_ENVS and issubclass(SUPPORTED_ENVS[env_id], NavigationEnv)
+    return single and not policy.reads_simulator and batches(env_id, config)
+
+
+def run_batched_episodes(
+    env_id: str,
+    config: Mapping[str, Any],
+    policy: Policy,
+    episodes: Sequence[tuple[int, Mapping[str, Any]]],
+    batch_size: int,
+    on_episode: Callable[[], None] | None = None,
+) -> list[EpisodeResult]:
+    """Episodes of ``policy`` in a one-vessel sea env, ``batch_size`` scenes at a time in one batched env (each scene
+    starts the next episode as its own ends), with the results :func:`run_episode` gives in the single env.
+
+    The policy predicts each scene's action from that scene's observation and task, one scene per call, as in the
+    single env (a batched forward pass of a network rounds differently from one-row passes).
+
+    :param episodes: (reset seed, reset options) of each episode
+    :param on_episode: called as each episode ends
+    :return: one result per episode, in the order of ``episodes``
+    :raises ValueError: a scene the batched env cannot carry
+    """
+    from eadrl.envs.maritime.batched import BatchedSeaEnv
+
+    env = BatchedSeaEnv(min(batch_size, len(episodes)), env_id, config, autoreset_mode=AutoresetMode.DISABLED, trace=True)
+    n = env.num_envs
+    tasks = env.task.tasks
+    results: dict[int, EpisodeResult] = {}
+    running: list[int | None] = [None] * n  # the episode each scene runs
+    steps: list[list[dict[str, Any]]] = [[] for _ in range(n)]
+    observations = np.zeros((n, len(env.observation_layout)), dtype=np.float32)
+    actions = np.zeros((n, len(tasks[0].action_features)))
+    queue = iter(range(len(episodes)))
+
+    def start(scene: int) -> None:
+        index = running[scene] = next(queue, None)
+        if index is None:
+            return
+        seed, options = episodes[index]
+        seeds: list[int | None] = [None] * n
+        seeds[scene] = seed
+        mask = np.zeros(n, dtype=bool)
+        mask[scene] = True
+        observations[scene] = env.reset(seed=seeds, options={**options, "reset_mask": mask})[0][scene]
+        steps[scene] = []
+        policy.reset(tasks[scene])
+
+    try:
+        for scene in range(n):
+            start(scene)
+        while any(index is not None for index in running):
+            for scene, index in enumerate(running):
+                if index is not None:
+                    actions[scene] = policy.predict(observations[scene][None], tasks[scene])[0]
+            observed, _, terminated, truncated, infos = env.step(actions)
+            for scene, index in enumerate(running):
+                if index is None:
+                    continue
+                observations[scene] = observed[scene]
+                steps[scene].append(infos["trace"][scene])
+                if terminated[scene] or truncated[scene]:
+                    rows = _metric_rows(tasks[scene], [infos["episode_metrics"][scene]], steps[scene])
+                    results[index] = EpisodeResult(rows, steps[scene])
+                    if on_episode is not None:
+                        on_episode()
+                    start(scene)
+    finally:
+        env.close()
+    return [results[index] for index in range(len(episodes))]
+
+
 def _metric_rows(task: NavigationTask, episodes: list[dict[str, Any]], steps: list[dict[str, Any]]) -> list[dict[str, Any]]:
     from eadrl.envs.maritime.task import MaritimeTask
 
@@ -129,12 +211,14 @@ def _groups(episodes: Sequence[SuiteEpisode]) -> dict[str, list[tuple[int, Suite
 
 
 def evaluate_policy(
-    policy: Policy, suite: Suite, n_episodes: int | None = None, progress: bool = False
+    policy: Policy, suite: Suite, n_episodes: int | None = None, progress: bool = False, batch_size: int = 64
 ) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     """Run ``policy`` on the episodes of ``suite``.
 
     :param n_episodes: the suite's first ``n_episodes`` only (default: all)
     :param progress: show a progress bar
+    :param batch_size: scenes run at a time where the episodes can be batched (:func:`runs_batched`); 1 runs every
+        episode in a single env. The results are the same either way.
     :return: per-episode metric rows (one per controlled vehicle; columns ``suite``, ``policy``, ``episode``,
         ``kind``, ``seed``, ``agent`` and the world's metrics) and the trace rows (with ``episode``)
     """
@@ -144,18 +228,33 @@ def evaluate_policy(
     bar = _progress(len(episodes), f"{policy.name} on {suite.name}", progress)
     for group in _groups(episodes).values():
         first = group[0][1]
-        env = make_env(first.env_id, {**first.config, **policy.env_overrides})
-        try:
-            for index, episode in group:
-                result = run_episode(env, policy, episode.seed, episode.options)
-                header = {"suite": suite.name, "policy": policy.name, "episode": index, "kind": episode.kind}
-                rows.extend({**header, "seed": episode.seed, **row} for row in result.rows)
-                steps.extend({"episode": index, **row} for row in result.steps)
-                bar.update(1)
-        finally:
-            env.close()
+        config = {**first.config, **policy.env_overrides}
+        if batch_size > 1 and runs_batched(first.env_id, config, policy):
+            seeded = [(episode.seed, episode.options) for _, episode in group]
+            results = run_batched_episodes(first.env_id, config, policy, seeded, batch_size, lambda: bar.update(1))
+        else:
+            results = _run_one_at_a_time(group, config, policy, lambda: bar.update(1))
+        for (index, episode), result in zip(group, results, strict=True):
+            header = {"suite": suite.name, "policy": policy.name, "episode": index, "kind": episode.kind}
+            rows.extend({**header, "seed": episode.seed, **row} for row in result.rows)
+            steps.extend({"episode": index, **row} for row in result.steps)
     bar.close()
     return pd.DataFrame(rows).sort_values(["episode", "agent"], kind="stable").reset_index(drop=True), steps
+
+
+def _run_one_at_a_time(
+    group: Sequence[tuple[int, SuiteEpisode]], config: Mapping[str, Any], policy: Policy, on_episode: Callable[[], None]
+) -> list[EpisodeResult]:
+    """The episodes of one env group, one after the other in one env."""
+    env = make_env(group[0][1].env_id, config)
+    results = []
+    try:
+        for _, episode in group:
+            results.append(run_episode(env, policy, episode.seed, episode.options))
+            on_episode()
+    finally:
+        env.close()
+    return results
 
 
 def _progress(total: int, description: str, enabled: bool) -> Any:

@@ -1,9 +1,12 @@
-"""One SB3 policy for all agents of a PettingZoo parallel env: each agent is one slot of an SB3 :class:`VecEnv`.
+"""SB3 :class:`VecEnv` s over the project's many-agent and many-scene envs.
 
-``TD3("MlpPolicy", SharedPolicyVecEnv(parallel_env), replay_buffer_class=ActiveTransitionReplayBuffer)`` trains
-every controlled vehicle with one network. An agent that finishes before the others leaves its slot *inactive*
-until the whole episode ends; ``infos[i]["active"]`` marks the transitions that are real, and
-:class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer` samples only those.
+* :class:`SharedPolicyVecEnv`: one SB3 policy for all agents of a PettingZoo parallel env, each agent one slot.
+  ``TD3("MlpPolicy", SharedPolicyVecEnv(parallel_env), replay_buffer_class=ActiveTransitionReplayBuffer)`` trains
+  every controlled vehicle with one network. An agent that finishes before the others leaves its slot *inactive*
+  until the whole episode ends; ``infos[i]["active"]`` marks the transitions that are real, and
+  :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer` samples only those.
+* :class:`VectorEnvAdapter`: a gymnasium ``VectorEnv`` that autoresets in the same step (such as
+  :class:`~eadrl.envs.maritime.batched.BatchedSeaEnv`) as an SB3 VecEnv.
 """
 
 from __future__ import annotations
@@ -15,11 +18,13 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.wrappers.vector import DictInfoToList
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
 
 def _shared_box_space(agents: Sequence[Any], space_of: Callable[[Any], spaces.Space], kind: str) -> spaces.Box:
@@ -234,3 +239,95 @@ class SharedPolicyVecEnv(VecEnv):
             return None
         frame = self.parallel_env.render()
         return frame if isinstance(frame, np.ndarray) else None
+
+
+class VectorEnvAdapter(VecEnv):
+    """SB3 :class:`VecEnv` over a gymnasium ``VectorEnv`` whose ``metadata["autoreset_mode"]`` is ``SAME_STEP``.
+
+    It behaves as SB3's ``DummyVecEnv`` over the single envs: ``seed(s)`` seeds sub-env i with ``s + i`` at the next
+    :meth:`reset`; a sub-env whose episode ends returns ``dones[i] = True`` and the first observation of its next
+    episode, with its final observation as ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]
+    = truncated and not terminated``; the other infos are the vector env's, one dict per sub-env (of the final step
+    for those whose episode ended). Rewards are float32, as ``DummyVecEnv`` returns them.
+
+    The sub-envs are one object, so calls addressed to sub-envs act on the vector env: ``get_attr`` returns its
+    attribute for every requested index, ``set_attr`` sets it once, ``env_method`` calls it once and returns the result
+    for every index, and per-sub-env reset options must be identical (the vector env resets with one dict).
+
+    :param env: the vector env
+    :raises ValueError: on another autoreset mode
+    """
+
+    def __init__(self, env: VectorEnv) -> None:
+        mode = env.metadata.get("autoreset_mode")
+        if mode != AutoresetMode.SAME_STEP:
+            raise ValueError(f"VectorEnvAdapter needs a vector env that autoresets in the same step, got {mode!r}")
+        self.env = env
+        self._listed = DictInfoToList(env)
+        super().__init__(env.num_envs, env.single_observation_space, env.single_action_space)
+        self._actions: np.ndarray  # set by step_async
+
+    def reset(self) -> np.ndarray:
+        """Reset every sub-env with the pending seeds and options (used once, as in DummyVecEnv).
+
+        :return: (num_envs, *obs_shape) first observations
+        """
+        options = self._options[0]
+        if any(env_options != options for env_options in self._options):
+            raise ValueError(f"the sub-envs are one vector env, so their reset options must be identical, got {self._options}")
+        observations, self.reset_infos = self._listed.reset(seed=self._seeds, options=options or None)  # type: ignore[arg-type]
+        self._reset_seeds()
+        self._reset_options()
+        return observations
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Store the actions for :meth:`step_wait`.
+
+        :param actions: (num_envs, *action_shape) actions
+        """
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step the vector env; see the class docstring for the infos of sub-envs whose episode ended.
+
+        :return: observations, rewards (float32), dones, infos (one dict per sub-env)
+        """
+        observations, rewards, terminated, truncated, infos = self._listed.step(self._actions)
+        dones = np.logical_or(terminated, truncated)
+        for i in np.flatnonzero(dones).tolist():
+            info = infos[i]
+            final_observation = info.pop("final_obs")
+            infos[i] = {
+                **info.pop("final_info", info),
+                "terminal_observation": final_observation,
+                "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
+            }
+        return observations, np.asarray(rewards, dtype=np.float32), dones, infos
+
+    def close(self) -> None:
+        """Close the vector env."""
+        self.env.close()
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The vector env's attribute, once per requested index.
+
+        :raise AttributeError: if it has no such attribute
+        """
+        value = getattr(self.env, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set the vector env's attribute (once, whatever the indices)."""
+        setattr(self.env, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        """Call the vector env's method ONCE and return its result for every requested index."""
+        result = getattr(self.env, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        """False for every index: the sub-envs are no gymnasium envs that could be wrapped (wrap this VecEnv in
+        ``VecMonitor`` for SB3's episode statistics)."""
+        return [False for _ in self._get_indices(indices)]

@@ -147,14 +147,22 @@ class HeadingSpeedAutopilot:
     """Vectorised heading PID and surge-speed PI for N vessels, one model and one set of gains each.
 
     Internally both channels are handled together, channel-major: (2, N) arrays with rows [rudder/heading,
-    thrust/speed], one column per vessel; see the read-out protocol in the module docstring.
+    thrust/speed], one column per vessel; see the read-out protocol in the module docstring. With a ``batch_shape``
+    the read-out protocol works on stacks of such arrays, ``(*batch_shape, 4, N)`` signals: the same N vessels in
+    several scenes, each with its own integrators (``command`` is for the unstacked autopilot only).
 
     :param models: one model per vessel (limits, resistance for the thrust feed-forward)
     :param gains: one set for all vessels, one per vessel, or None for :func:`default_gains` of each model
+    :param batch_shape: leading axes of the signals and integrators (scenes), none by default
     :raises ValueError: on no models or a gains sequence of another length
     """
 
-    def __init__(self, models: Sequence[VesselModel], gains: AutopilotGains | Sequence[AutopilotGains] | None = None) -> None:
+    def __init__(
+        self,
+        models: Sequence[VesselModel],
+        gains: AutopilotGains | Sequence[AutopilotGains] | None = None,
+        batch_shape: tuple[int, ...] = (),
+    ) -> None:
         self.models: tuple[VesselModel, ...] = tuple(models)
         n = len(self.models)
         if n < 1:
@@ -186,19 +194,25 @@ class HeadingSpeedAutopilot:
         self._lower = np.stack((-max_rudder, np.zeros(n), -band[0], -band[1]))
         self._integral_gains = np.stack((np.array([x.heading_ki for x in g]), np.array([x.speed_ki for x in g])))
         self._offset = np.zeros((4, n))  # of the signal in command(); FleetDynamics keeps its own
-        self._base = np.zeros((2, n))  # set-point part of the unsaturated demands
-        self._clipped = np.zeros((4, n))
-        self._demand_view, self._clipped_error = self._clipped[:2], self._clipped[2:]
-        self._within = np.zeros((4, n), dtype=bool)
-        self._within_limits, self._within_band = self._within[:2], self._within[2:]
-        self._free = np.zeros((2, n), dtype=bool)
-        self._increment = np.zeros((2, n))
-        self._integral = np.zeros((2, n))  # stored multiplied by the gains (units of the outputs)
+        self._base = np.zeros((*batch_shape, 2, n))  # set-point part of the unsaturated demands
+        self._clipped = np.zeros((*batch_shape, 4, n))
+        self._demand_view, self._clipped_error = self._clipped[..., :2, :], self._clipped[..., 2:, :]
+        self._within = np.zeros((*batch_shape, 4, n), dtype=bool)
+        self._within_limits, self._within_band = self._within[..., :2, :], self._within[..., 2:, :]
+        self._free = np.zeros((*batch_shape, 2, n), dtype=bool)
+        self._increment = np.zeros((*batch_shape, 2, n))
+        self._integral = np.zeros((*batch_shape, 2, n))  # stored multiplied by the gains (units of the outputs)
 
     @property
     def n_vessels(self) -> int:
         """Number of vessels."""
         return len(self.models)
+
+    @property
+    def integrators(self) -> NDArray[np.float64]:
+        """(*batch_shape, 2, N) integrator states, stored multiplied by their gains [rudder rad, thrust N]; writeable (to
+        carry a scene's autopilot from one stack to another)."""
+        return self._integral
 
     @property
     def feedback_gains(self) -> NDArray[np.float64]:
@@ -225,8 +239,10 @@ class HeadingSpeedAutopilot:
         :param dt_s: time until the next call (integration step of the integrators) [s]
         :param active: (N,) bool mask of vessels whose integrators advance; all when None
         :return: (thrust_n (N,) in [0, max_thrust_n] [N], rudder_rad (N,) in [-max_rudder_rad, max_rudder_rad] [rad])
-        :raises ValueError: on wrong shapes, non-finite entries or a bad step
+        :raises ValueError: on wrong shapes, non-finite entries, a bad step, or an autopilot with a ``batch_shape``
         """
+        if self._integral.ndim != 2:
+            raise ValueError("command() drives an unstacked autopilot; this one has a batch_shape")
         n = self.n_vessels
         valid_state = check_state(state, n)
         heading_ref = check_vector("heading_ref_rad", heading_ref_rad, n)
@@ -264,18 +280,18 @@ class HeadingSpeedAutopilot:
         The heading set-point is replaced by the equivalent angle within pi of the current heading, so that later
         errors ``reference - heading`` need no wrapping while the set-point is held.
 
-        :param heading_rad: (N,) current headings [rad]
-        :param heading_ref_rad: (N,) heading set-points [rad]
-        :param speed_ref_m_s: (N,) surge-speed set-points [m/s]
-        :param out: (4, N) receives [set-point part of the unsaturated demands plus the integrators (rows rudder,
-            thrust); references heading + wrap(heading_ref - heading), u_ref]
+        :param heading_rad: (*batch_shape, N) current headings [rad]
+        :param heading_ref_rad: (*batch_shape, N) heading set-points [rad]
+        :param speed_ref_m_s: (*batch_shape, N) surge-speed set-points [m/s]
+        :param out: (*batch_shape, 4, N) receives [set-point part of the unsaturated demands plus the integrators (rows
+            rudder, thrust); references heading + wrap(heading_ref - heading), u_ref]
         """
-        reference = out[2:]
-        np.add(heading_rad, wrap_angle_rad(heading_ref_rad - heading_rad), out=reference[0])
-        reference[1] = speed_ref_m_s
+        reference = out[..., 2:, :]
+        np.add(heading_rad, wrap_angle_rad(heading_ref_rad - heading_rad), out=reference[..., 0, :])
+        reference[..., 1, :] = speed_ref_m_s
         np.multiply(reference, self._reference_gains, out=self._base)
-        self._base[1] += self._quadratic_resistance * np.abs(speed_ref_m_s) * speed_ref_m_s
-        np.add(self._base, self._integral, out=out[:2])
+        self._base[..., 1, :] += self._quadratic_resistance * np.abs(speed_ref_m_s) * speed_ref_m_s
+        np.add(self._base, self._integral, out=out[..., :2, :])
 
     def saturate(
         self,
@@ -286,11 +302,12 @@ class HeadingSpeedAutopilot:
     ) -> NDArray[np.float64]:
         """Saturated demands from a signal; advances the integrators and writes them into the offset.
 
-        :param signal: (4, N) signal of the current state (module docstring)
+        :param signal: (*batch_shape, 4, N) signal of the current state (module docstring)
         :param integration_gains: (2, N) from :meth:`integration_gains`
-        :param integrate: (1, N) bool mask of vessels whose integrators advance, all when None
-        :param offset: (4, N) or (2, N) offset whose first two rows (demand offsets) are updated in place
-        :return: (2, N) demands [rudder_rad, thrust_n], a view of internal scratch valid until the next call
+        :param integrate: (*batch_shape, 1, N) bool mask of vessels whose integrators advance, all when None
+        :param offset: (*batch_shape, 4, N) or (*batch_shape, 2, N) offset whose first two rows (demand offsets) are
+            updated in place
+        :return: (*batch_shape, 2, N) demands [rudder_rad, thrust_n], a view of internal scratch valid until the next call
         """
         clipped, free = self._clipped, self._free
         np.maximum(signal, self._lower, out=clipped)
@@ -303,5 +320,5 @@ class HeadingSpeedAutopilot:
             np.logical_and(free, integrate, out=free)
         np.multiply(self._clipped_error, integration_gains, out=self._increment)
         np.add(self._integral, self._increment, out=self._integral, where=free)
-        np.add(self._base, self._integral, out=offset[:2])
+        np.add(self._base, self._integral, out=offset[..., :2, :])
         return self._demand_view

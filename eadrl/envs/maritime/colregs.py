@@ -33,6 +33,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import IntEnum
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -180,11 +181,11 @@ class ColregsThresholds:
         return tuple(np.array(value) for value in (*values, *cosines))
 
 
-def _check_risk(risk: PairwiseRisk, n: int) -> None:
+def _check_risk(risk: PairwiseRisk, pairs: tuple[int, ...]) -> None:
     for name in ("distance_m", "relative_bearing_rad", "dcpa_m", "tcpa_s", "domain_radius_m"):
         shape = np.shape(getattr(risk, name))
-        if shape != (n, n):
-            raise ValueError(f"risk.{name}: expected shape ({n}, {n}), got {shape}")
+        if shape != pairs:
+            raise ValueError(f"risk.{name}: expected shape {pairs}, got {shape}")
 
 
 def classify_encounters(
@@ -209,7 +210,7 @@ def classify_encounters(
     :return: (N, N) int array of :class:`Encounter` values
     """
     positions_and_velocities, psi = _vessel_arrays(position_m, velocity_m_s, heading_rad)
-    _check_risk(risk, psi.shape[0])
+    _check_risk(risk, (psi.shape[0], psi.shape[0]))
     return classify_encounters_of(positions_and_velocities, psi, risk, thresholds)
 
 
@@ -221,19 +222,20 @@ def classify_encounters_of(
 ) -> NDArray[np.int64]:
     """:func:`classify_encounters` on prepared operands, without checks (the per-step call of the sea task).
 
-    :param positions_and_velocities: (2, N) complex from :func:`~eadrl.envs.maritime.risk.vessel_arrays`
-    :param heading_rad: (N,) float headings [rad]
-    :param risk: the scene's pairwise risk
+    Leading axes before the vessel axis are scenes, each classified as it would be alone.
+
+    :param positions_and_velocities: (2, ..., N) complex from :func:`~eadrl.envs.maritime.risk.vessel_arrays`
+    :param heading_rad: (..., N) float headings [rad]
+    :param risk: the scenes' pairwise risk, (..., N, N) fields
     :param thresholds: sector limits and gate
-    :return: (N, N) int array of :class:`Encounter` values
+    :return: (..., N, N) int array of :class:`Encounter` values
     """
     psi = heading_rad
-    n = psi.shape[0]
     max_tcpa, max_dcpa, close_range, min_speed, cos_head_on_bearing, cos_abaft_beam, neg_cos_reciprocal = thresholds._operands
     tcpa = risk.tcpa_s
     gate = (tcpa > _ZERO) & (((tcpa <= max_tcpa) & (risk.dcpa_m <= max_dcpa)) | (risk.distance_m <= close_range))
     if not gate.any():
-        return np.zeros((n, n), dtype=np.int64)
+        return np.zeros(tcpa.shape, dtype=np.int64)
 
     z, w = positions_and_velocities
     speed = np.abs(w)
@@ -243,7 +245,7 @@ def classify_encounters_of(
 
     # Target position in the own ship's course frame: real = d cos(beta), imag = d sin(beta). Sectors: nearly
     # ahead |beta| <= head-on limit; abaft |beta| > the 22.5°-abaft-the-beam limit; starboard/port sides otherwise.
-    rel = (z[None, :] - z[:, None]) * course_conj[:, None]
+    rel = (z[..., None, :] - z[..., :, None]) * course_conj[..., :, None]
     distance = np.abs(rel)
     nearly_ahead = rel.real >= distance * cos_head_on_bearing
     abaft = rel.real < distance * cos_abaft_beam
@@ -251,18 +253,21 @@ def classify_encounters_of(
     port = ~abaft & (rel.imag < _ZERO)
 
     # exp(i C_T): real = cos(C_T), imag = sin(C_T) < 0 for C_T in (180°, 360°) (target heading across to own port).
-    course_diff = course[None, :] * course_conj[:, None]
-    head_on = (course_diff.real <= neg_cos_reciprocal) & (nearly_ahead | nearly_ahead.T)
+    course_diff = course[..., None, :] * course_conj[..., :, None]
+    head_on = (course_diff.real <= neg_cos_reciprocal) & (nearly_ahead | nearly_ahead.swapaxes(-1, -2))
     # Only the give-way situations of i are built; each stand-on situation is the mirror of the other ship's
     # give-way one. Overtaking (4): i abaft j's beam; the second term only matters where a stopped ship's heading
     # stands in for its course (with true courses two closing ships are never both abaft each other's beam).
-    overtaking = abaft.T & ~abaft & ~head_on
+    overtaking = abaft.swapaxes(-1, -2) & ~abaft & ~head_on
     # Crossing give-way (2): j further to i's starboard than i to j's; on a tie, j crosses i's course to port
     # (sin C_T < 0; compared with the mirror entry, -sin C_T up to rounding, so that exactly one ship gives way).
-    by_side = (starboard & ~starboard.T) | (port.T & ~port)
-    tie = (starboard == starboard.T) & (port == port.T)
+    starboard_mirror, port_mirror = starboard.swapaxes(-1, -2), port.swapaxes(-1, -2)
+    by_side = (starboard & ~starboard_mirror) | (port_mirror & ~port)
+    tie = (starboard == starboard_mirror) & (port == port_mirror)
     sin_ct = course_diff.imag
-    crossing_give_way = ~(head_on | overtaking | overtaking.T) & (by_side | (tie & (sin_ct < sin_ct.T)))
+    crossing_give_way = ~(head_on | overtaking | overtaking.swapaxes(-1, -2)) & (
+        by_side | (tie & (sin_ct < sin_ct.swapaxes(-1, -2)))
+    )
     # The three give-way relations exclude each other, and overtaking and crossing give-way hold for at most one
     # ship of a pair (by_side and sin_ct < sin_ct.T are antisymmetric), so adding the mirrors of j's gives each
     # entry one situation, and result[j, i] is exactly the mirror of result[i, j].
@@ -270,7 +275,7 @@ def classify_encounters_of(
     encounter += crossing_give_way * _CROSSING_GIVE_WAY_VALUE
     encounter += overtaking * _OVERTAKING_VALUE
     encounter *= gate
-    encounter += _STAND_ON_MIRROR[encounter.T]
+    encounter += _STAND_ON_MIRROR[encounter.swapaxes(-1, -2)]
     return encounter
 
 
@@ -369,6 +374,9 @@ class ColregsMonitor:
         read-only for callers
     """
 
+    #: leading axes of the state arrays (scenes of :class:`StackedColregsMonitor`); none for one scene
+    _scene_shape: tuple[int, ...] = ()
+
     def __init__(
         self,
         n_vessels: int,
@@ -429,7 +437,8 @@ class ColregsMonitor:
         self.release_distance_m = float(release_distance_m)
         self._abaft_beam_rad = math.radians(thresholds.overtaking_bearing_deg)
         self.late_action_penalty = float(late_action_penalty)
-        self.reset(np.zeros(self.n_vessels), np.zeros(self.n_vessels))
+        vessels = (*self._scene_shape, self.n_vessels)
+        self.reset(np.zeros(vessels), np.zeros(vessels))
 
     # ------------------------------------------------------------------ state
 
@@ -440,31 +449,32 @@ class ColregsMonitor:
         :param speed_m_s: (N,) speeds [m/s] (reference for encounters that start at the first update)
         """
         heading, speed = self._check_vectors(heading_rad=heading_rad, speed_m_s=speed_m_s)
-        n = self.n_vessels
-        self.latched = np.zeros((n, n), dtype=np.int64)
+        vessels = (*self._scene_shape, self.n_vessels)
+        pairs = (*vessels, self.n_vessels)
+        self.latched = np.zeros(pairs, dtype=np.int64)
         self._prev_heading_rad = heading.copy()
         self._prev_speed_m_s = speed.copy()
         self._prev_planned_course_rad: NDArray[np.float64] | None = None  # none before the first update
-        self._prev_time_s = -math.inf
-        self._ref_speed_m_s = np.zeros((n, n))
-        self._early_deadline_tcpa_s = np.zeros((n, n))
-        self._failed_deadline_tcpa_s = np.zeros((n, n))
-        self._start_time_s = np.zeros((n, n))
-        self._nominal_cpa_time_s = np.zeros((n, n))
-        self._action_tcpa_s = np.zeros((n, n))
+        self._prev_time_s: float | NDArray[np.float64] = -math.inf
+        self._ref_speed_m_s = np.zeros(pairs)
+        self._early_deadline_tcpa_s = np.zeros(pairs)
+        self._failed_deadline_tcpa_s = np.zeros(pairs)
+        self._start_time_s = np.zeros(pairs)
+        self._nominal_cpa_time_s = np.zeros(pairs)
+        self._action_tcpa_s = np.zeros(pairs)
         self._refresh_roles()
-        self._flags = {name: np.zeros((n, n), dtype=bool) for name in _FLAG_NAMES}
-        self._finished = {name: np.zeros(n) for name in _COUNT_NAMES}
-        self._finished_action_tcpa_sum_s = np.zeros(n)
-        self._finished_duration_sum_s = np.zeros(n)
+        self._flags = {name: np.zeros(pairs, dtype=bool) for name in _FLAG_NAMES}
+        self._finished = {name: np.zeros(vessels) for name in _COUNT_NAMES}
+        self._finished_action_tcpa_sum_s = np.zeros(vessels)
+        self._finished_duration_sum_s = np.zeros(vessels)
 
     def _check_vectors(self, **vectors: ArrayLike) -> list[NDArray[np.float64]]:
-        """The named per-vessel arguments as float arrays, each checked to have shape (N,)."""
+        """The named per-vessel arguments as float arrays, each checked to have shape (N,) (per scene)."""
         arrays = [np.asarray(value, dtype=np.float64) for value in vectors.values()]
-        n = self.n_vessels
+        shape = (*self._scene_shape, self.n_vessels)
         for name, array in zip(vectors, arrays, strict=True):
-            if array.shape != (n,):
-                raise ValueError(f"ColregsMonitor: expected {name} of shape ({n},), got {array.shape}")
+            if array.shape != shape:
+                raise ValueError(f"ColregsMonitor: expected {name} of shape {shape}, got {array.shape}")
         return arrays
 
     # ------------------------------------------------------------------ step
@@ -492,11 +502,11 @@ class ColregsMonitor:
         heading, speed, planned = self._check_vectors(
             heading_rad=heading_rad, speed_m_s=speed_m_s, planned_course_rad=planned_course_rad
         )
-        n = self.n_vessels
+        pairs = (*self._scene_shape, self.n_vessels, self.n_vessels)
         enc = np.asarray(encounters)
-        if enc.shape != (n, n):
-            raise ValueError(f"ColregsMonitor.update: expected encounters of shape ({n}, {n}), got {enc.shape}")
-        _check_risk(risk, n)
+        if enc.shape != pairs:
+            raise ValueError(f"ColregsMonitor.update: expected encounters of shape {pairs}, got {enc.shape}")
+        _check_risk(risk, pairs)
         return self.update_of(enc, risk, heading, speed, time_s, planned)
 
     def update_of(
@@ -509,9 +519,20 @@ class ColregsMonitor:
         planned: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """:meth:`update` with arrays of the right shapes and dtypes, unchecked (the per-step call of the sea task)."""
-        n = self.n_vessels
         if not time_s >= self._prev_time_s:
             raise ValueError(f"ColregsMonitor.update: time_s must not decrease, got {time_s} after {self._prev_time_s}")
+        return self._advance(enc, risk, heading, speed, time_s, planned)
+
+    def _advance(
+        self,
+        enc: NDArray[np.int64],
+        risk: PairwiseRisk,
+        heading: NDArray[np.float64],
+        speed: NDArray[np.float64],
+        time_s: float | NDArray[np.float64],
+        planned: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """The step of :meth:`update_of` once the time has been checked (per scene with a leading scene axis)."""
         tcpa = risk.tcpa_s
         latched = self.latched
 
@@ -539,10 +560,10 @@ class ColregsMonitor:
         np.copyto(self._prev_heading_rad, heading)
         np.copyto(self._prev_speed_m_s, speed)
         self._prev_planned_course_rad = planned.copy()
-        self._prev_time_s = float(time_s)
+        self._prev_time_s = time_s
         if not any_latched:
-            return np.zeros(n)
-        return self._score(risk, deviation, returning, speed, float(time_s)).max(axis=1)
+            return np.zeros(heading.shape)
+        return self._score(risk, deviation, returning, speed, time_s).max(axis=-1)
 
     @property
     def gives_way(self) -> NDArray[np.bool_]:
@@ -558,7 +579,7 @@ class ColregsMonitor:
         """(N, N) pairs whose overtaking ship is finally past and clear, given an opening range (class docstring)."""
         abaft = np.abs(risk.relative_bearing_rad) > self._abaft_beam_rad
         domain = risk.domain_radius_m
-        return (abaft | abaft.T) & (risk.distance_m > np.maximum(domain, domain.T))
+        return (abaft | abaft.swapaxes(-1, -2)) & (risk.distance_m > np.maximum(domain, domain.swapaxes(-1, -2)))
 
     def _refresh_roles(self) -> None:
         """Per-pair masks of the latched encounters (they change only when an encounter starts or ends)."""
@@ -572,17 +593,24 @@ class ColregsMonitor:
         self._crossing_stand_on: NDArray[np.bool_] = _IS_CROSSING_STAND_ON[latched]
         self._overtaking_pair: NDArray[np.bool_] = _IS_OVERTAKING_PAIR[latched]
         self._any_overtaking = bool(self._overtaking_pair.any())
-        self._has_give_way_duty: NDArray[np.bool_] = self._gives_way.any(axis=1, keepdims=True)  # type: ignore[assignment]
+        self._has_give_way_duty: NDArray[np.bool_] = self._gives_way.any(axis=-1, keepdims=True)  # type: ignore[assignment]
 
-    def _start(self, starting: NDArray[np.bool_], enc: NDArray[np.integer], tcpa: NDArray[np.float64], time_s: float) -> None:
+    def _start(
+        self,
+        starting: NDArray[np.bool_],
+        enc: NDArray[np.integer],
+        tcpa: NDArray[np.float64],
+        time_s: float | NDArray[np.float64],
+    ) -> None:
         self.latched[starting] = enc[starting]
-        ref_speed = np.broadcast_to(self._prev_speed_m_s[:, None], starting.shape)
+        ref_speed = np.broadcast_to(self._prev_speed_m_s[..., None], starting.shape)
         self._ref_speed_m_s[starting] = ref_speed[starting]
         grace_tcpa = np.maximum(tcpa[starting] - self.reaction_time_s, 0.0)
         self._early_deadline_tcpa_s[starting] = np.minimum(self.early_action_tcpa_s, grace_tcpa)
         self._failed_deadline_tcpa_s[starting] = np.minimum(self.give_way_failed_tcpa_s, grace_tcpa)
-        self._start_time_s[starting] = time_s
-        self._nominal_cpa_time_s[starting] = time_s + tcpa[starting]
+        start_time = np.broadcast_to(time_s, starting.shape)[starting]
+        self._start_time_s[starting] = start_time
+        self._nominal_cpa_time_s[starting] = start_time + tcpa[starting]
         self._action_tcpa_s[starting] = 0.0
         for flag in self._flags.values():
             flag[starting] = False
@@ -594,7 +622,7 @@ class ColregsMonitor:
         deviation: NDArray[np.float64],
         returning: NDArray[np.bool_],
         speed: NDArray[np.float64],
-        time_s: float,
+        time_s: float | NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """Update the flags of the latched pairs and return the (N, N) step penalty.
 
@@ -608,11 +636,11 @@ class ColregsMonitor:
         tcpa = self._nominal_cpa_time_s - time_s
         holding = ~returning
         size = np.abs(deviation)
-        to_port = (holding & (deviation <= -self.port_turn_tolerance_rad))[:, None]
-        turned_starboard = (holding & (deviation >= self.min_course_change_rad))[:, None]
-        turned = np.where(starboard_duty, turned_starboard, (holding & (size >= self.min_course_change_rad))[:, None])
-        off_course = (holding & (size > self.stand_on_course_tolerance_rad))[:, None]
-        speed_now = speed[:, None]
+        to_port = (holding & (deviation <= -self.port_turn_tolerance_rad))[..., None]
+        turned_starboard = (holding & (deviation >= self.min_course_change_rad))[..., None]
+        turned = np.where(starboard_duty, turned_starboard, (holding & (size >= self.min_course_change_rad))[..., None])
+        off_course = (holding & (size > self.stand_on_course_tolerance_rad))[..., None]
+        speed_now = speed[..., None]
         slowed = speed_now <= (1.0 - self.min_speed_reduction_fraction) * self._ref_speed_m_s
         acting = give_way & (turned | slowed)
         acted = flags["acted"]
@@ -629,7 +657,7 @@ class ColregsMonitor:
         flags["port_turn"] |= port_turn_now
 
         # Stand-on: the give-way ship of the same pair is the target (row j, column i).
-        other_failed = failed.T
+        other_failed = failed.swapaxes(-1, -2)
         deviates = off_course | (
             np.abs(speed_now - self._ref_speed_m_s) > self.stand_on_speed_tolerance_fraction * self._ref_speed_m_s
         )
@@ -665,19 +693,19 @@ class ColregsMonitor:
             "_give_way_acted": give_way & flags["acted"],
             "_stand_on_noncompliant": stand_on & (flags["stand_on_violation"] | flags["stand_on_port_turn"]),
         }
-        return {name: per_pair[name].sum(axis=1).astype(np.float64) for name in _COUNT_NAMES}
+        return {name: per_pair[name].sum(axis=-1).astype(np.float64) for name in _COUNT_NAMES}
 
     def _action_tcpa_sum_s(self, mask: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Per-vessel sum of tau at the first give-way action over the pairs in ``mask`` [s]."""
         acted = mask & self._flags["acted"] & _GIVES_WAY[self.latched]
-        return np.where(acted, self._action_tcpa_s, 0.0).sum(axis=1)
+        return np.where(acted, self._action_tcpa_s, 0.0).sum(axis=-1)
 
-    def _accumulate(self, finished: NDArray[np.bool_], time_s: float) -> None:
+    def _accumulate(self, finished: NDArray[np.bool_], time_s: float | NDArray[np.float64]) -> None:
         """Add the encounters in ``finished`` (about to be released) to the episode counters."""
         for name, values in self._counts(finished, finished).items():
             self._finished[name] += values
         self._finished_action_tcpa_sum_s += self._action_tcpa_sum_s(finished)
-        self._finished_duration_sum_s += np.where(finished, time_s - self._start_time_s, 0.0).sum(axis=1)
+        self._finished_duration_sum_s += np.where(finished, time_s - self._start_time_s, 0.0).sum(axis=-1)
 
     def summary(self, vessels: ArrayLike | None = None) -> dict[str, float]:
         """Episode metrics over finished and ongoing encounters, one entry per vessel perspective.
@@ -721,3 +749,111 @@ class ColregsMonitor:
                 float(self._finished_duration_sum_s[rows].sum()) / finished_encounters if finished_encounters else math.nan
             ),
         }
+
+
+#: the per-pair and per-vessel state arrays of a monitor (its flags and finished counters aside)
+_PAIR_STATE = (
+    "latched", "_ref_speed_m_s", "_early_deadline_tcpa_s", "_failed_deadline_tcpa_s", "_start_time_s",
+    "_nominal_cpa_time_s", "_action_tcpa_s",
+)  # fmt: skip
+_VESSEL_STATE = (
+    "_prev_heading_rad", "_prev_speed_m_s", "_prev_planned_course_rad", "_finished_action_tcpa_sum_s",
+    "_finished_duration_sum_s",
+)  # fmt: skip
+
+
+class StackedColregsMonitor(ColregsMonitor):
+    """The monitors of many scenes in stacked arrays, each scene latched and scored exactly as its own
+    :class:`ColregsMonitor` would be.
+
+    State arrays have a leading scene axis: (S, N, N) per pair, (S, N) per vessel; :meth:`update_of` takes (S, ...)
+    operands and the scenes' times as an (S, 1, 1) array. A scene is loaded from a monitor that has had its first
+    update (:meth:`load`) and stored back into it (:meth:`store`, e.g. for its :meth:`~ColregsMonitor.summary`).
+    Vessels beyond a scene's count (padding) must never have an encounter (classify their pairs NONE).
+
+    :param n_scenes: number of scenes S
+    :param n_vessels: most vessels in a scene N
+    :param settings: the :class:`ColregsMonitor` settings of every scene
+    """
+
+    def __init__(self, n_scenes: int, n_vessels: int, **settings: Any) -> None:
+        self._scene_shape = (n_scenes,)
+        super().__init__(n_vessels, **settings)
+
+    def reset(self, heading_rad: ArrayLike, speed_m_s: ArrayLike) -> None:
+        """Forget every scene's encounters and counters (as :meth:`ColregsMonitor.reset`, with (S, N) headings and
+        speeds); load the scenes before the first update."""
+        super().reset(heading_rad, speed_m_s)
+        self._prev_planned_course_rad = np.zeros(self._prev_heading_rad.shape)
+        self._prev_time_s = np.full((*self._scene_shape, 1, 1), -math.inf)
+
+    def update_of(
+        self,
+        enc: NDArray[np.int64],
+        risk: PairwiseRisk,
+        heading: NDArray[np.float64],
+        speed: NDArray[np.float64],
+        time_s: float | NDArray[np.float64],
+        planned: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """:meth:`ColregsMonitor.update_of` of every scene; ``time_s`` is the (S, 1, 1) array of the scenes' times."""
+        time = np.asarray(time_s, dtype=np.float64)
+        if time.shape != self._prev_time_s.shape or not (time >= self._prev_time_s).all():  # type: ignore[union-attr]
+            raise ValueError(
+                f"StackedColregsMonitor.update: expected the scenes' times as an {np.shape(self._prev_time_s)} array, "
+                f"none decreasing, got {time.ravel().tolist()} after {np.ravel(self._prev_time_s).tolist()}"
+            )
+        return self._advance(enc, risk, heading, speed, time, planned)
+
+    def summary(self, vessels: ArrayLike | None = None) -> dict[str, float]:
+        """Not per scene: :meth:`store` a scene into its own monitor and ask that one.
+
+        :raises TypeError: always
+        """
+        raise TypeError("StackedColregsMonitor.summary: store the scene into its own ColregsMonitor and ask that one")
+
+    def load(self, scene: int, monitor: ColregsMonitor) -> None:
+        """Make scene ``scene`` carry on from ``monitor``'s encounters, flags and counters.
+
+        :param scene: scene index
+        :param monitor: a monitor of at most N vessels with the same settings, updated at least once
+        :raises ValueError: on more vessels or a monitor never updated
+        """
+        n = monitor.n_vessels
+        if n > self.n_vessels or monitor._scene_shape or monitor._prev_planned_course_rad is None:
+            raise ValueError(
+                f"StackedColregsMonitor.load: expected an updated monitor of at most {self.n_vessels} vessels, got one "
+                f"of {n}{'' if monitor._prev_planned_course_rad is not None else ' never updated'}"
+            )
+        for mine, theirs in self._state_pairs(monitor):
+            mine[scene] = 0
+            mine[scene, :n, :n] = theirs
+        for mine, theirs in self._state_vessels(monitor):
+            mine[scene] = 0
+            mine[scene, :n] = theirs
+        self._prev_time_s[scene] = monitor._prev_time_s  # type: ignore[index]
+        self._refresh_roles()
+
+    def store(self, scene: int, monitor: ColregsMonitor) -> None:
+        """Write scene ``scene``'s encounters, flags and counters into ``monitor`` (its vessels the scene's first ones).
+
+        :param scene: scene index
+        :param monitor: a monitor with the same settings (e.g. the one the scene was loaded from)
+        """
+        n = monitor.n_vessels
+        for mine, theirs in self._state_pairs(monitor):
+            theirs[...] = mine[scene, :n, :n]
+        for mine, theirs in self._state_vessels(monitor):
+            theirs[...] = mine[scene, :n]
+        monitor._prev_time_s = float(self._prev_time_s[scene, 0, 0])  # type: ignore[index]
+        monitor._refresh_roles()
+
+    def _state_pairs(self, monitor: ColregsMonitor) -> list[tuple[NDArray[Any], NDArray[Any]]]:
+        """(this stack's array, ``monitor``'s array) of every per-pair state."""
+        pairs = [(getattr(self, name), getattr(monitor, name)) for name in _PAIR_STATE]
+        return pairs + [(self._flags[name], monitor._flags[name]) for name in _FLAG_NAMES]
+
+    def _state_vessels(self, monitor: ColregsMonitor) -> list[tuple[NDArray[Any], NDArray[Any]]]:
+        """(this stack's array, ``monitor``'s array) of every per-vessel state."""
+        vessels = [(getattr(self, name), getattr(monitor, name)) for name in _VESSEL_STATE]
+        return vessels + [(self._finished[name], monitor._finished[name]) for name in _COUNT_NAMES]

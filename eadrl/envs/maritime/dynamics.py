@@ -181,56 +181,69 @@ class _Rk4Buffer:
 
     One column per vessel. All slices used by :meth:`step` are made once here (view creation costs about as much as
     a small ufunc call), as the operands of the matrix products: the views themselves, or, for per-vessel (batched)
-    matrices, their (N, rows, 1) transposes.
+    matrices, their (N, rows, 1) transposes. With ``n_scenes`` the buffer is a stack of one such buffer per scene,
+    (n_scenes, rows, N), and each product is one ``np.matmul`` over the scenes of shared 2-D matrices: per scene the
+    same BLAS product, of the same (rows, N) operands, as an unstacked buffer's ``np.dot``.
 
-    :param n: number of vessels
+    :param n: number of vessels (per scene)
     :param n_offsets: rows of offsets of the read-outs (before the working array)
     :param n_readouts: rows of read-outs (after the working array)
     :param batched: whether the matrices are per vessel
+    :param n_scenes: number of stacked scenes (shared matrices only), None for an unstacked buffer
     """
 
-    def __init__(self, n: int, n_offsets: int, n_readouts: int, batched: bool) -> None:
+    def __init__(self, n: int, n_offsets: int, n_readouts: int, batched: bool, n_scenes: int | None = None) -> None:
+        if batched and n_scenes is not None:
+            raise ValueError("a stack of scenes needs matrices shared by all vessels")
+
         def operand(view: NDArray[np.float64]) -> NDArray[np.float64]:
             return view.T[..., None] if batched else view
 
         #: the matrix product: ``np.dot`` for shared 2-D matrices (less call overhead than ``np.matmul`` at this size),
-        #: ``np.matmul`` batched over the vessels otherwise
-        self.product = np.matmul if batched else np.dot
+        #: ``np.matmul`` batched over the vessels or the scenes otherwise
+        self.product = np.matmul if batched or n_scenes is not None else np.dot
 
         work_start = _FEATURES_END + n_offsets
         work_end = work_start + _N_WORK
-        self.array = np.zeros((work_end + n_readouts + 2 * _N_PAIRS, n))
-        self.offsets = self.array[_FEATURES_END:work_start]
-        self.work = self.array[work_start:work_end]
-        self.work[_ONE] = 1.0
-        self.heading = self.work[2]
-        self.trig = self.work[_TRIG]
-        self.actuators = self.work[_ACTUATORS]
-        self.actuator_rows = (self.actuators[:1], self.actuators[1:])  # [rudder], [thrust]
-        self.readouts = self.array[work_end : work_end + n_readouts]
+        scenes = () if n_scenes is None else (n_scenes,)
+        self.array = np.zeros((*scenes, work_end + n_readouts + 2 * _N_PAIRS, n))
+
+        def rows(start: int | None, stop: int | None = None) -> NDArray[np.float64]:
+            return self.array[..., start:stop, :]
+
+        self.offsets = rows(_FEATURES_END, work_start)
+        self.work = rows(work_start, work_end)
+        self.work[..., _ONE, :] = 1.0
+        self.heading = self.work[..., 2, :]
+        self.heading_row = self.work[..., 2:3, :]  # the heading as a (..., 1, N) row, for _sync_trig
+        self.trig = self.work[..., _TRIG, :]
+        self.decaying = self.work[..., _SWAY : _YAW_RATE + 1, :]  # sway and yaw rate, flushed to zero after advancing
+        self.actuators = self.work[..., _ACTUATORS, :]
+        self.actuator_rows = (self.actuators[..., :1, :], self.actuators[..., 1:, :])  # [rudder], [thrust]
+        self.readouts = rows(work_end, work_end + n_readouts)
         #: operands of the ``start`` product: the offsets and the working array in, the read-outs and selections out
-        self.start_operands = (operand(self.array[_FEATURES_END:work_end]), operand(self.array[work_end:]))
+        self.start_operands = (operand(rows(_FEATURES_END, work_end)), operand(rows(work_end)))
         #: where the previous step writes its result: the working array, its read-outs and row selections
-        self.outputs = operand(self.array[work_start:])
+        self.outputs = operand(rows(work_start))
         starts = [(_N_STAGES - s) * _N_FEATURES for s in range(1, _N_STAGES + 1)]  # of p_1 ... p_4
-        self.features = tuple(self.array[i : i + _N_FEATURES] for i in starts)
-        self.inputs = tuple(operand(self.array[i:work_end]) for i in starts)  # [p_s, ..., p_1, offsets, x]
-        first = self.array[work_end + n_readouts :]
-        self.stage = np.empty((2 * _N_PAIRS, n))  # row selections of the current stage state
+        self.features = tuple(rows(i, i + _N_FEATURES) for i in starts)
+        self.inputs = tuple(operand(rows(i, work_end)) for i in starts)  # [p_s, ..., p_1, offsets, x]
+        first = rows(work_end + n_readouts)
+        self.stage = np.empty((*scenes, 2 * _N_PAIRS, n))  # row selections of the current stage state
         self.stage_operand = operand(self.stage)
         #: the first stage's actuator factors: the rudder angle twice (left), the thrust once (right)
-        self.first_actuators = (first[_RUDDER_PAIRS], first[_N_PAIRS + _DT : _N_PAIRS + _DT + 1])
+        self.first_actuators = (first[..., _RUDDER_PAIRS, :], first[..., _N_PAIRS + _DT : _N_PAIRS + _DT + 1, :])
         #: per stage: the |u| left factors, the left and right factors, the products, the delta u product and its
         #: right factor u, and the cubic feature (stage 1 from the first selections, later ones from the scratch)
         self.stages = tuple(
             (
-                selections[_ABS_LEFT],
-                selections[:_N_PAIRS],
-                selections[_N_PAIRS:],
-                features[:_N_PAIRS],
-                features[_DU : _DU + 1],
-                selections[_N_PAIRS + _DU : _N_PAIRS + _DU + 1],
-                features[_DUU : _DUU + 1],
+                selections[..., _ABS_LEFT, :],
+                selections[..., :_N_PAIRS, :],
+                selections[..., _N_PAIRS:, :],
+                features[..., :_N_PAIRS, :],
+                features[..., _DU : _DU + 1, :],
+                selections[..., _N_PAIRS + _DU : _N_PAIRS + _DU + 1, :],
+                features[..., _DUU : _DUU + 1, :],
             )
             for selections, features in zip((first, self.stage, self.stage, self.stage), self.features, strict=True)
         )
@@ -279,11 +292,108 @@ class _Rk4Buffer:
 def _sync_trig(heading: NDArray[np.float64], trig: NDArray[np.float64]) -> None:
     """Set the cos/sin rows of a working array from its heading row, in place.
 
-    :param heading: (N,) heading row
-    :param trig: (2, N) cos/sin rows
+    :param heading: (..., 1, N) heading row
+    :param trig: (..., 2, N) cos/sin rows
     """
     np.subtract(heading, _TRIG_PHASE_RAD, out=trig)
     np.cos(trig, out=trig)
+
+
+def _step_count(duration_s: float, step_s: float) -> int:
+    """Number of sub-steps of ``step_s`` in ``duration_s``.
+
+    :param duration_s: duration [s]
+    :param step_s: integration step [s]
+    :return: duration / step_s
+    :raises ValueError: unless a positive multiple of step_s within 1e-9 steps
+    """
+    if not (isinstance(duration_s, int | float) and math.isfinite(duration_s) and duration_s > 0.0):
+        raise ValueError(f"duration_s must be a finite number > 0, got {duration_s!r}")
+    ratio = duration_s / step_s
+    n_steps = round(ratio)
+    if n_steps < 1 or abs(ratio - n_steps) > 1e-9:
+        raise ValueError(f"duration_s must be a positive multiple of step_s = {step_s} s, got {duration_s!r}")
+    return n_steps
+
+
+class _FusedIntegrator:
+    """The sub-step loop of :meth:`FleetDynamics.advance`: autopilot demand (within the magnitude limits) -> rate limit
+    -> fused RK4 step with the actuators held, on two buffers that take turns (one step's output is the next one's
+    input), unstacked or stacked over scenes.
+
+    :param matrices: from :func:`_rk4_matrices` with the autopilot read-out (2-D, or stacked per vessel)
+    :param batched: whether the matrices are per vessel
+    :param autopilot: the autopilot, with ``batch_shape`` (n_scenes,) for a stack of scenes
+    :param step_s: integration step [s]
+    :param n_scenes: number of stacked scenes, None for one fleet
+    """
+
+    def __init__(
+        self,
+        matrices: tuple[NDArray[np.float64], ...],
+        batched: bool,
+        autopilot: HeadingSpeedAutopilot,
+        step_s: float,
+        n_scenes: int | None = None,
+    ) -> None:
+        n, n_readouts = autopilot.n_vessels, _N_SIGNAL + 4
+        self.matrices = matrices
+        self.autopilot = autopilot
+        self.buffers = tuple(_Rk4Buffer(n, _N_SIGNAL, n_readouts, batched, n_scenes) for _ in range(2))
+        # Per buffer: autopilot signal, rate-limit bounds, and the signal offsets the autopilot updates.
+        self.views = tuple(
+            (
+                b.readouts[..., :_N_SIGNAL, :],
+                b.readouts[..., _N_SIGNAL : _N_SIGNAL + 2, :],
+                b.readouts[..., _N_SIGNAL + 2 :, :],
+                b.offsets,
+            )
+            for b in self.buffers
+        )
+        self.integration_gains = autopilot.integration_gains(step_s)
+
+    def run(
+        self,
+        work: NDArray[np.float64],
+        heading_ref: NDArray[np.float64],
+        speed_ref: NDArray[np.float64],
+        n_steps: int,
+        moving: NDArray[np.bool_] | None,
+    ) -> None:
+        """Advance a working array by ``n_steps`` sub-steps, in place (validated set-points; the drift rows held).
+
+        :param work: (..., 13, N) working array
+        :param heading_ref: (..., N) heading set-points [rad]
+        :param speed_ref: (..., N) surge-speed set-points [m/s]
+        :param n_steps: number of sub-steps
+        :param moving: (..., 1, N) vessels that move (the others keep state, actuators and integrators), all when None
+        """
+        buffer, spare = self.buffers
+        views, spare_views = self.views
+        np.copyto(buffer.work, work)
+        _sync_trig(buffer.heading_row, buffer.trig)
+        autopilot = self.autopilot
+        autopilot.signal_offset(buffer.heading, heading_ref, speed_ref, buffer.offsets)
+        np.copyto(spare.offsets, buffer.offsets)  # the set-point rows stay, the demand offsets are rewritten each step
+        integration_gains, matrices = self.integration_gains, self.matrices
+        buffer.product(matrices[0], buffer.start_operands[0], out=buffer.start_operands[1])
+        for _ in range(n_steps):
+            signal, low, high, offsets = views
+            demand = autopilot.saturate(signal, integration_gains, moving, offsets)
+            actuators = buffer.actuators
+            np.maximum(demand, low, out=actuators)
+            np.minimum(actuators, high, out=actuators)
+            buffer.step(matrices, spare.outputs)
+            buffer, spare, views, spare_views = spare, buffer, spare_views, views
+        np.copyto(buffer.heading, wrap_angle_rad(buffer.heading))
+        # Sway and yaw rate that decay towards 0 (a vessel exactly on course) would reach subnormal floats, whose
+        # arithmetic is many times slower; values this small are physically 0.
+        decaying = buffer.decaying
+        decaying[np.abs(decaying) < _FLUSH_TO_ZERO] = 0.0
+        if moving is None:
+            np.copyto(work, buffer.work)
+        else:
+            np.copyto(work, buffer.work, where=moving)
 
 
 class FleetDynamics:
@@ -340,7 +450,7 @@ class FleetDynamics:
         self._time_s = 0.0
         self._work = np.zeros((_N_WORK, n))
         self._work[_ONE] = 1.0
-        _sync_trig(self._work[2], self._work[_TRIG])
+        _sync_trig(self._work[2:3], self._work[_TRIG])
         self._set_drift(0.0)
         self._state_view = self._read_only(self._work[:_N_STATE].T)
         self._thrust_view = self._read_only(self._work[_THRUST])
@@ -420,7 +530,7 @@ class FleetDynamics:
         resistance = (linear + quadratic * np.abs(surge)) * surge
         work[_THRUST] = np.clip(resistance - (m22 * sway + m23 * yaw_rate) * yaw_rate, 0.0, self._max_thrust)
         work[_RUDDER] = 0.0
-        _sync_trig(work[2], work[_TRIG])
+        _sync_trig(work[2:3], work[_TRIG])
         self._time_s = 0.0
         self._set_drift(0.0)
         self.autopilot.reset()
@@ -454,7 +564,7 @@ class FleetDynamics:
         work[_SURGE, indices] = speed - (drift_north * cos + drift_east * sin)
         work[_SWAY, indices] = drift_north * sin - drift_east * cos
         work[_YAW_RATE, indices] = 0.0
-        _sync_trig(work[2], work[_TRIG])
+        _sync_trig(work[2:3], work[_TRIG])
         self._velocity = self._speed = None
 
     def derivative(self, state: ArrayLike, thrust_n: ArrayLike, rudder_rad: ArrayLike) -> NDArray[np.float64]:
@@ -525,39 +635,13 @@ class FleetDynamics:
             or speed_ref.min() < 0.0
         ):
             self._check_set_points(heading_ref, speed_ref)
-        n_steps = self._n_steps(duration_s)
+        n_steps = _step_count(duration_s, self.step_s)
         mask = self._mask(active)
         if self.autopilot is not self._configured_autopilot:
             self._configure_autopilot()
         if self.drift is not None and not self.drift.is_constant:
             self._set_drift(self._time_s + 0.5 * n_steps * self.step_s)
-        buffer, spare = self._buffers
-        views, spare_views = self._views
-        np.copyto(buffer.work, self._work)
-        _sync_trig(buffer.heading, buffer.trig)
-        autopilot = self.autopilot
-        autopilot.signal_offset(buffer.heading, heading_ref, speed_ref, buffer.offsets)
-        np.copyto(spare.offsets, buffer.offsets)  # the set-point rows stay, the demand offsets are rewritten each step
-        integration_gains, matrices = self._integration_gains, self._step_matrices
-        buffer.product(matrices[0], buffer.start_operands[0], out=buffer.start_operands[1])
-        integrate = None if mask is None else mask[None, :]
-        for _ in range(n_steps):
-            signal, low, high, offsets = views
-            demand = autopilot.saturate(signal, integration_gains, integrate, offsets)
-            actuators = buffer.actuators
-            np.maximum(demand, low, out=actuators)
-            np.minimum(actuators, high, out=actuators)
-            buffer.step(matrices, spare.outputs)
-            buffer, spare, views, spare_views = spare, buffer, spare_views, views
-        np.copyto(buffer.heading, wrap_angle_rad(buffer.heading))
-        # Sway and yaw rate that decay towards 0 (a vessel exactly on course) would reach subnormal floats, whose
-        # arithmetic is many times slower; values this small are physically 0.
-        decaying = buffer.work[_SWAY : _YAW_RATE + 1]
-        decaying[np.abs(decaying) < _FLUSH_TO_ZERO] = 0.0
-        if mask is None:
-            np.copyto(self._work, buffer.work)
-        else:
-            np.copyto(self._work, buffer.work, where=mask)
+        self._integrator.run(self._work, heading_ref, speed_ref, n_steps, None if mask is None else mask[None, :])
         self._time_s += n_steps * self.step_s
         self._velocity = self._speed = None
 
@@ -581,15 +665,8 @@ class FleetDynamics:
         for i, key in enumerate(keys):
             if key not in build:
                 build[key] = _rk4_matrices(self._forms[key[0]], self.step_s, self._readout(i))
-        self._step_matrices, batched = _fleet_matrices(keys, build)
-        n, n_readouts = self.n_vessels, _N_SIGNAL + 4
-        self._buffers = (_Rk4Buffer(n, _N_SIGNAL, n_readouts, batched), _Rk4Buffer(n, _N_SIGNAL, n_readouts, batched))
-        # Per buffer: autopilot signal, rate-limit bounds, and the signal offsets the autopilot updates.
-        self._views = tuple(
-            (b.readouts[:_N_SIGNAL], b.readouts[_N_SIGNAL : _N_SIGNAL + 2], b.readouts[_N_SIGNAL + 2 :], b.offsets)
-            for b in self._buffers
-        )
-        self._integration_gains = autopilot.integration_gains(self.step_s)
+        matrices, batched = _fleet_matrices(keys, build)
+        self._integrator = _FusedIntegrator(matrices, batched, autopilot, self.step_s)
 
     def _readout(self, vessel: int) -> NDArray[np.float64]:
         """Read-outs of each new working array of one vessel, from ``[offsets; x]``: the autopilot signal (offset plus
@@ -620,21 +697,6 @@ class FleetDynamics:
         check_vector("speed_ref_m_s", speed_ref, self.n_vessels)
         if speed_ref.min() < 0.0:
             raise ValueError(f"speed_ref_m_s must be >= 0 (no astern thrust), got {speed_ref!r}")
-
-    def _n_steps(self, duration_s: float) -> int:
-        """Number of sub-steps in ``duration_s``.
-
-        :param duration_s: duration [s]
-        :return: duration / step_s
-        :raises ValueError: unless a positive multiple of step_s within 1e-9 steps
-        """
-        if not (isinstance(duration_s, int | float) and math.isfinite(duration_s) and duration_s > 0.0):
-            raise ValueError(f"duration_s must be a finite number > 0, got {duration_s!r}")
-        ratio = duration_s / self.step_s
-        n_steps = round(ratio)
-        if n_steps < 1 or abs(ratio - n_steps) > 1e-9:
-            raise ValueError(f"duration_s must be a positive multiple of step_s = {self.step_s} s, got {duration_s!r}")
-        return n_steps
 
     def _mask(self, active: ArrayLike | None) -> NDArray[np.bool_] | None:
         """Validate the active mask; None stands for "all active".
@@ -670,7 +732,7 @@ class FleetDynamics:
         work[_THRUST] = thrust
         work[_RUDDER] = check_vector("rudder_rad", rudder_rad, n)
         work[_DRIFT] = self._work[_DRIFT]
-        _sync_trig(work[2], work[_TRIG])
+        _sync_trig(work[2:3], work[_TRIG])
         return work
 
     @staticmethod
@@ -682,3 +744,163 @@ class FleetDynamics:
         """
         array.flags.writeable = False
         return array
+
+
+class StackedFleetDynamics:
+    """The fleets of many scenes in stacked arrays, each scene advanced exactly (bit for bit) as its own
+    :class:`FleetDynamics`.
+
+    Every vessel of every scene has one vessel model and one set of autopilot gains, and a scene's drift is constant
+    (none, or one without a tidal table). Scene s holds ``counts[s]`` vessels, loaded from a FleetDynamics
+    (:meth:`load`, e.g. right after its reset); the arrays have ``max_vessels`` columns, and the columns beyond a
+    scene's count (padding) stay at rest at the origin.
+
+    Exactness: a FleetDynamics multiplies its fused-step matrices with (rows, N) buffers in one BLAS product whose
+    rounding depends on N (OpenBLAS's kernels treat blocks of columns of different widths differently), so the
+    scenes of one vessel count are advanced together by one ``np.matmul`` over them, one such product per scene.
+
+    :param n_scenes: number of scenes S
+    :param max_vessels: most vessels in a scene N
+    :param model: the vessel model of every vessel
+    :param gains: the autopilot gains of every vessel
+    :param step_s: integration and control step [s]
+    """
+
+    def __init__(
+        self, n_scenes: int, max_vessels: int, model: VesselModel, gains: AutopilotGains, step_s: float = 1.0
+    ) -> None:
+        if n_scenes < 1 or max_vessels < 1:
+            raise ValueError(f"StackedFleetDynamics: need n_scenes >= 1 and max_vessels >= 1, got {n_scenes}, {max_vessels}")
+        self.n_scenes, self.max_vessels = n_scenes, max_vessels
+        self.model, self.gains, self.step_s = model, gains, check_step(step_s)
+        template = FleetDynamics([model], self.step_s, autopilot=HeadingSpeedAutopilot([model], [gains]))
+        self._matrices = template._integrator.matrices  # shared: the model's, with the autopilot read-out
+        #: vessels per scene
+        self.counts = np.zeros(n_scenes, dtype=np.intp)
+        self._work = np.zeros((n_scenes, _N_WORK, max_vessels))
+        self._work[:, _ONE] = 1.0
+        _sync_trig(self._work[:, 2:3], self._work[:, _TRIG])
+        self._integrators = np.zeros((n_scenes, 2, max_vessels))
+        self._groups: list[tuple[int, NDArray[np.intp]]] = []  # (vessel count, its scenes)
+        self._stacks: dict[int, tuple[int, _FusedIntegrator]] = {}  # per vessel count: (scenes, integrator)
+        self._state_view = FleetDynamics._read_only(self._work[:, :_N_STATE].swapaxes(1, 2))
+        self._thrust_view = FleetDynamics._read_only(self._work[:, _THRUST])
+        self._rudder_view = FleetDynamics._read_only(self._work[:, _RUDDER])
+        self._velocity: NDArray[np.float64] | None = None
+        self._speed: NDArray[np.float64] | None = None
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """(S, N, 6) state in :data:`STATE_FIELDS` order, heading in [-pi, pi); read-only live view."""
+        return self._state_view
+
+    @property
+    def thrust_n(self) -> NDArray[np.float64]:
+        """(S, N) thrust applied over the last step [N]; read-only."""
+        return self._thrust_view
+
+    @property
+    def rudder_rad(self) -> NDArray[np.float64]:
+        """(S, N) rudder angle applied over the last step [rad]; read-only."""
+        return self._rudder_view
+
+    @property
+    def velocity_ned_m_s(self) -> NDArray[np.float64]:
+        """(S, N, 2) velocity over ground (north, east), as :attr:`FleetDynamics.velocity_ned_m_s` computes it [m/s];
+        read-only."""
+        velocity = self._velocity
+        if velocity is None:
+            work = self._work
+            body = work[:, 3] + 1j * work[:, 4]
+            body *= np.exp(1j * work[:, 2])
+            velocity = body.view(np.float64).reshape(self.n_scenes, self.max_vessels, 2)
+            velocity += work[:, _DRIFT].swapaxes(1, 2)
+            velocity = self._velocity = FleetDynamics._read_only(velocity)
+        return velocity
+
+    @property
+    def speed_m_s(self) -> NDArray[np.float64]:
+        """(S, N) speed over ground [m/s]; read-only."""
+        speed = self._speed
+        if speed is None:
+            velocity = self.velocity_ned_m_s
+            speed = self._speed = FleetDynamics._read_only(np.hypot(velocity[..., 0], velocity[..., 1]))
+        return speed
+
+    def load(self, scene: int, fleet: FleetDynamics) -> None:
+        """Make scene ``scene`` carry on from ``fleet``'s state, actuators, drift and autopilot integrators.
+
+        :param scene: scene index
+        :param fleet: a fleet of at most ``max_vessels`` vessels of this stack's model, gains and step
+        :raises ValueError: on another model, gains or step, a tidal drift, or too many vessels
+        """
+        n = fleet.n_vessels
+        if (
+            n > self.max_vessels
+            or fleet.step_s != self.step_s
+            or any(model is not self.model for model in fleet.models)
+            or any(gains != self.gains for gains in fleet.autopilot.gains)
+            or (fleet.drift is not None and not fleet.drift.is_constant)
+        ):
+            raise ValueError(
+                f"StackedFleetDynamics.load: expected at most {self.max_vessels} vessels of model {self.model.name!r} "
+                f"with one set of autopilot gains, step {self.step_s} s and a constant drift, got {n} vessels "
+                f"({', '.join(sorted({m.name for m in fleet.models}))}), step {fleet.step_s} s"
+            )
+        work = self._work[scene]
+        work[:] = 0.0
+        work[_ONE] = 1.0
+        work[_COS] = 1.0
+        work[:, :n] = fleet._work
+        self._integrators[scene] = 0.0
+        self._integrators[scene, :, :n] = fleet.autopilot.integrators
+        if self.counts[scene] != n:
+            self.counts[scene] = n
+            self._groups = [(int(c), np.flatnonzero(self.counts == c)) for c in np.unique(self.counts) if c > 0]
+        self._velocity = self._speed = None
+
+    def advance(self, heading_ref_rad: ArrayLike, speed_ref_m_s: ArrayLike, duration_s: float, moving: ArrayLike) -> None:
+        """Carry out heading and speed set-points for ``duration_s`` in every scene, in place (see
+        :meth:`FleetDynamics.advance`; entries of padding columns are ignored).
+
+        :param heading_ref_rad: (S, N) heading set-points [rad]
+        :param speed_ref_m_s: (S, N) surge-speed set-points (through the water) >= 0 [m/s]
+        :param duration_s: a positive multiple of ``step_s`` (within 1e-9 steps) [s]
+        :param moving: (S, N) bool, the vessels that move (the others keep state, actuators and integrators)
+        :raises ValueError: on wrong shapes, non-finite or negative set-points of vessels, or a bad duration
+        """
+        shape = (self.n_scenes, self.max_vessels)
+        heading_ref = np.asarray(heading_ref_rad, dtype=np.float64)
+        speed_ref = np.asarray(speed_ref_m_s, dtype=np.float64)
+        mask = np.asarray(moving)
+        if heading_ref.shape != shape or speed_ref.shape != shape or mask.shape != shape or mask.dtype != np.bool_:
+            raise ValueError(
+                f"advance: expected (S, N) = {shape} set-points and a bool moving mask, got {heading_ref.shape}, "
+                f"{speed_ref.shape} and {mask.dtype} {mask.shape}"
+            )
+        n_steps = _step_count(duration_s, self.step_s)
+        for count, scenes in self._groups:
+            headings, speeds = heading_ref[scenes, :count], speed_ref[scenes, :count]
+            if not (np.isfinite(headings).all() and np.isfinite(speeds).all() and speeds.min() >= 0.0):
+                raise ValueError(f"advance: set-points must be finite (speeds >= 0), got {headings!r} and {speeds!r}")
+            stack = self._stack(count, len(scenes))
+            work = self._work[scenes, :, :count]
+            stack.autopilot.integrators[...] = self._integrators[scenes, :, :count]
+            stack.run(work, headings, speeds, n_steps, mask[scenes, None, :count])
+            self._work[scenes, :, :count] = work
+            self._integrators[scenes, :, :count] = stack.autopilot.integrators
+        self._velocity = self._speed = None
+
+    def _stack(self, count: int, n_scenes: int) -> _FusedIntegrator:
+        """The fused integrator of ``n_scenes`` scenes of ``count`` vessels (kept until that number of scenes changes).
+
+        :param count: vessels per scene
+        :param n_scenes: scenes
+        :return: the integrator, with a stacked autopilot
+        """
+        cached = self._stacks.get(count)
+        if cached is None or cached[0] != n_scenes:
+            autopilot = HeadingSpeedAutopilot([self.model] * count, [self.gains] * count, batch_shape=(n_scenes,))
+            integrator = _FusedIntegrator(self._matrices, False, autopilot, self.step_s, n_scenes)
+            cached = self._stacks[count] = (n_scenes, integrator)
+        return cached[1]

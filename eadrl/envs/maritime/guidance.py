@@ -158,27 +158,134 @@ class WaypointPaths:
         position = np.asarray(position_m, dtype=np.float64)
         if position.shape != (self.n_vessels, 2):
             raise ValueError(f"position_m: expected shape ({self.n_vessels}, 2), got shape {position.shape}")
-        while True:
-            segment = self._table.take(self._row_offset + self._segment, axis=0)
-            offset = position - segment[:, 0:2]
-            cos, sin = segment[:, 2], segment[:, 3]
-            along = offset[:, 0] * cos + offset[:, 1] * sin
-            to_go = segment[:, 4] - along
-            advance = (to_go < self._switch_radius_m) & (self._segment < self._last_segment)
-            if not advance.any():
-                break
-            self._segment += advance
-        cross = offset[:, 1] * cos - offset[:, 0] * sin
-        path_angle = segment[:, 5].copy()
-        los = wrap_angle_rad(path_angle - np.arctan(cross / self._lookahead_m))
-        goal_delta = self._goal_m - position
-        return PathErrors(
-            segment_index=self._segment.copy(),
-            path_angle_rad=path_angle,
-            along_track_m=along,
-            cross_track_m=cross,
-            los_heading_rad=los,
-            distance_to_goal_m=np.maximum(to_go + segment[:, 6], 0.0),
-            goal_distance_m=np.hypot(goal_delta[:, 0], goal_delta[:, 1]),
-            past_final_waypoint=(self._segment == self._last_segment) & (to_go <= 0.0),
-        )
+        return _update_segments(
+            self._table, self._row_offset, self._segment, self._last_segment, self._switch_radius_m, self._lookahead_m,
+            self._goal_m, position,
+        )  # fmt: skip
+
+
+def _update_segments(
+    table: NDArray[np.float64],
+    row_offset: NDArray[np.int64],
+    segment: NDArray[np.int64],
+    last_segment: NDArray[np.int64],
+    switch_radius_m: NDArray[np.float64],
+    lookahead_m: NDArray[np.float64],
+    goal_m: NDArray[np.float64],
+    position: NDArray[np.float64],
+) -> PathErrors:
+    """Switch the way-points of M vessels where due (``segment`` in place), then their path-following errors.
+
+    :param table: (rows, 7) segments: start north/east, cos, sin, length, path angle, length after [m, 1, m, rad]
+    :param row_offset: (M,) row of each vessel's first segment in ``table``
+    :param segment: (M,) active segments, advanced in place
+    :param last_segment: (M,) each vessel's last real segment
+    :param switch_radius_m: (M,) switch radii [m]
+    :param lookahead_m: (M,) LOS look-ahead distances [m]
+    :param goal_m: (M, 2) final way-points [m]
+    :param position: (M, 2) NED positions [m]
+    :return: errors with (M,) fields
+    """
+    while True:
+        row = table.take(row_offset + segment, axis=0)
+        offset = position - row[:, 0:2]
+        cos, sin = row[:, 2], row[:, 3]
+        along = offset[:, 0] * cos + offset[:, 1] * sin
+        to_go = row[:, 4] - along
+        advance = (to_go < switch_radius_m) & (segment < last_segment)
+        if not advance.any():
+            break
+        segment += advance
+    cross = offset[:, 1] * cos - offset[:, 0] * sin
+    path_angle = row[:, 5].copy()
+    los = wrap_angle_rad(path_angle - np.arctan(cross / lookahead_m))
+    goal_delta = goal_m - position
+    return PathErrors(
+        segment_index=segment.copy(),
+        path_angle_rad=path_angle,
+        along_track_m=along,
+        cross_track_m=cross,
+        los_heading_rad=los,
+        distance_to_goal_m=np.maximum(to_go + row[:, 6], 0.0),
+        goal_distance_m=np.hypot(goal_delta[:, 0], goal_delta[:, 1]),
+        past_final_waypoint=(segment == last_segment) & (to_go <= 0.0),
+    )
+
+
+#: a table row of the segment padding vessels follow: from the origin 1 m due north (cos 1, sin 0, angle 0)
+_DUMMY_SEGMENT = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0])
+
+
+class StackedPaths:
+    """The way-point paths of many scenes in stacked arrays, updated in one call with the arithmetic of
+    :meth:`WaypointPaths.update` (so the errors are exactly those of each scene's own paths).
+
+    Scene s holds the paths of ``counts[s]`` vessels, loaded from a :class:`WaypointPaths` (:meth:`load`, e.g. right
+    after a reset, active segments included); padding vessels (beyond a scene's count) follow a dummy 1 m segment
+    from the origin due north and never switch.
+
+    :param n_scenes: number of scenes S
+    :param max_vessels: most vessels in a scene N
+    """
+
+    def __init__(self, n_scenes: int, max_vessels: int) -> None:
+        self.n_scenes, self.max_vessels = n_scenes, max_vessels
+        #: vessels per scene
+        self.counts = np.zeros(n_scenes, dtype=np.intp)
+        shape = (n_scenes, max_vessels)
+        self._segments = np.zeros((*shape, 0, 7))  # per vessel its segments (the WaypointPaths table rows)
+        self._segment = np.zeros(shape, dtype=np.int64)
+        self._last_segment = np.zeros(shape, dtype=np.int64)
+        self._switch_radius_m = np.ones(shape)
+        self._lookahead_m = np.ones(shape)
+        self._goal_m = np.zeros((*shape, 2))
+        self._widen(1)
+
+    def load(self, scene: int, paths: WaypointPaths) -> None:
+        """Make scene ``scene`` follow ``paths`` from their active segments on.
+
+        :param scene: scene index
+        :param paths: the paths of at most ``max_vessels`` vessels
+        :raises ValueError: with more vessels
+        """
+        n, width = paths.n_vessels, paths._n_segments
+        if n > self.max_vessels:
+            raise ValueError(f"StackedPaths.load: at most {self.max_vessels} vessels, got {n}")
+        if width > self._segments.shape[2]:
+            self._widen(width)
+        segments = self._segments[scene]
+        segments[:] = _DUMMY_SEGMENT
+        segments[:n, :width] = paths._table.reshape(n, width, 7)
+        for array, value, padding in (
+            (self._segment, paths._segment, 0),
+            (self._last_segment, paths._last_segment, 0),
+            (self._switch_radius_m, paths._switch_radius_m, 1.0),
+            (self._lookahead_m, paths._lookahead_m, 1.0),
+        ):
+            array[scene, :n] = value
+            array[scene, n:] = padding
+        self._goal_m[scene, :n] = paths._goal_m
+        self._goal_m[scene, n:] = 0.0
+        self.counts[scene] = n
+
+    def update(self, position_m: NDArray[np.float64]) -> PathErrors:
+        """Switch way-points where due, then return the path-following errors of every vessel.
+
+        :param position_m: (S, N, 2) NED positions [m]
+        :return: errors with (S, N) fields
+        """
+        shape = (self.n_scenes, self.max_vessels)
+        errors = _update_segments(
+            self._segments.reshape(-1, 7), self._row_offset, self._segment.reshape(-1), self._last_segment.reshape(-1),
+            self._switch_radius_m.reshape(-1), self._lookahead_m.reshape(-1), self._goal_m.reshape(-1, 2),
+            np.asarray(position_m, dtype=np.float64).reshape(-1, 2),
+        )  # fmt: skip
+        return PathErrors._make(field.reshape(shape) for field in errors)
+
+    def _widen(self, width: int) -> None:
+        """Make room for ``width`` segments per vessel (padding segments are dummies, never activated)."""
+        segments = np.empty((self.n_scenes, self.max_vessels, width, 7))
+        segments[:] = _DUMMY_SEGMENT
+        segments[:, :, : self._segments.shape[2]] = self._segments
+        self._segments = segments
+        self._row_offset = np.arange(self.n_scenes * self.max_vessels) * width

@@ -292,30 +292,34 @@ def pairwise_risk_of(
 ) -> PairwiseRisk:
     """:func:`pairwise_risk` on prepared operands, without checking shapes (the per-step call of the sea task).
 
-    :param positions_and_velocities: (2, N) complex from :func:`vessel_arrays`
-    :param heading_rad: (N,) float headings [rad]
-    :param domain: :func:`domain_coefficients` of the N vessels
+    Leading axes before the vessel axis are scenes: (2, ..., N) operands give (..., N, N) fields, each scene's
+    computed as it would be alone.
+
+    :param positions_and_velocities: (2, ..., N) complex from :func:`vessel_arrays`
+    :param heading_rad: (..., N) float headings [rad]
+    :param domain: :func:`domain_coefficients` of the N vessels (per scene: bow semi-axes broadcasting with (..., N),
+        inverse semi-axes with (2, ..., N, N, 2))
     :param risk_distance_m: d_R [m], > 0
-    :return: :class:`PairwiseRisk` with (N, N) fields
+    :return: :class:`PairwiseRisk` with (..., N, N) fields
     """
     if not 0.0 < risk_distance_m < np.inf:
         raise ValueError(f"risk_distance_m must be finite and > 0, got {risk_distance_m}")
     psi = heading_rad
-    n = psi.shape[0]
+    n = psi.shape[-1]
     bow_m, inv_ahead_starboard, inv_astern_port = domain
 
     # Complex plane: north + i east. Multiplying by conj(exp(i psi)) turns a world vector into a ship's
     # body frame (real part ahead, imaginary part to starboard).
     heading_conj = np.exp(psi * _MINUS_I)
     # rel[0]: relative position, rel[1]: relative velocity, then (in place) the relative position at the CPA.
-    rel = positions_and_velocities[:, None, :] - positions_and_velocities[:, :, None]
+    rel = positions_and_velocities[..., None, :] - positions_and_velocities[..., :, None]
     tcpa = _tcpa_s(rel)
     rel_now, rel_cpa = rel
     np.multiply(rel_cpa, tcpa, out=rel_cpa)
     rel_cpa += rel_now
     range_now_and_cpa = np.abs(rel)  # before the rotation: exactly symmetric in i, j
-    cpa_in_target_frame = rel_cpa * heading_conj
-    rel *= heading_conj[:, None]
+    cpa_in_target_frame = rel_cpa * heading_conj[..., None, :]
+    rel *= heading_conj[..., :, None]
     # range / radius at the current bearing and at the bearing of the CPA; 0 only for coincident points.
     range_over_radius = _range_over_radius(rel, inv_ahead_starboard, inv_astern_port)
     # Domain radius; coincident points give 0 here (the diagonal is set to the bow semi-axis below); at the CPA,
@@ -325,7 +329,8 @@ def pairwise_risk_of(
     radius, radius_cpa = radius_now_and_cpa
     # Diagonal: infinitely far (set here, so that the CR below comes out as exp(-inf) = 0 there).
     diagonal = slice(None, None, n + 1)
-    range_now_and_cpa.reshape(2, -1)[:, diagonal] = np.inf
+    pairs = (*range_now_and_cpa.shape[1:-2], n * n)  # per scene, the N * N pairs in a row
+    range_now_and_cpa.reshape(2, *pairs)[..., diagonal] = np.inf
     dcpa_prime = np.maximum(dcpa - radius_cpa, _ZERO)
 
     # Bow crossing: |alpha| of the own ship (vector -c) from the target's bow at the CPA. The factor
@@ -346,8 +351,8 @@ def pairwise_risk_of(
     rel_pos_body = rel_now + 0.0
     bearing = np.arctan2(rel_pos_body.imag, rel_pos_body.real)
 
-    radius.reshape(-1)[diagonal] = bow_m
-    in_domain.reshape(-1)[diagonal] = False
+    radius.reshape(pairs)[..., diagonal] = bow_m
+    in_domain.reshape(pairs)[..., diagonal] = False
     return PairwiseRisk(
         distance_m=distance,
         relative_bearing_rad=bearing,
