@@ -4,18 +4,20 @@
   the policy's zero action: straight on at constant speed): env steps per second, everything of ``env.step``
   included (bicycle model, ``moveToXY``, the SUMO step, sensing, reward, trace row). Episodes that end (a crash
   into a slower leader, the timeout) are reset; resets are timed apart.
-* Bare ``simulationStep`` with the same traffic: the same warm state and seed reloaded, no ego, no other call.
-  The ratio env / bare is the share of SUMO's own speed the env keeps (target 0.6).
+* Bare ``simulationStep`` with the same traffic: the warm state and seed of the env's episode reloaded
+  (``RoadTask.episode_sumo_args``), no ego, no other call. The ratio env / bare is the share of SUMO's own speed the
+  env keeps (target 0.6).
 * Reset: ``env.reset(seed=...)`` with the warm states already cached (target under 30 ms).
 * highway-env's ``highway-v0`` with ``ContinuousAction`` at 10 Hz simulation and policy frequency (one simulated
   frame per env step, like the road env), three lanes, 50 vehicles, random actions.
 
 Rounds are interleaved and medians are reported; the ratio is the median of the per-round ratios (each pair
-measured back to back). Pin to one core for steady numbers (``--cpu 0`` or
-``taskset -c 0``); on a machine shared with other work, ``--clock cpu`` times with the process's CPU time
-instead of the wall clock. Usage::
+measured back to back, a fraction of a second apart: many short rounds pair well on a loaded machine). Pin to one
+core for steady numbers (``--cpu 0`` or ``taskset -c 0``); on a machine shared with other work, ``--clock cpu``
+times with the process's CPU time instead of the wall clock. Usage::
 
     python benchmarks/bench_road.py --steps 1000 --rounds 15 --cpu 0
+    python benchmarks/bench_road.py --steps 300 --rounds 40 --clock cpu --highway-env-steps 0  # a loaded machine
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ def road_round(env: RoadHighwayEnv, steps: int, seed: int, clock: Callable[[], f
     """Env steps/s of one round, then bare SUMO steps/s with the same traffic, and the mean vehicle count."""
     task = env.task
     env.reset(seed=seed)
+    episode_args = task.episode_sumo_args
     action = np.zeros(2, dtype=np.float32)
     elapsed, done, counts = 0.0, 0, []
     while done < steps:
@@ -50,9 +53,8 @@ def road_round(env: RoadHighwayEnv, steps: int, seed: int, clock: Callable[[], f
         if terminated or truncated:
             env.reset(seed=seed + done)
     env_rate = done / elapsed
-    # The same warm traffic without the ego: load the state the env starts from, step SUMO alone.
-    state = task.warm_states(task.config.traffic_scale)[0]
-    task.session.load([*task.sumo_args(task.config.traffic_scale, seed), "--load-state", str(state)])
+    # The same warm traffic without the ego: load the state and seed the env's episode started from, step SUMO alone.
+    task.session.load(episode_args)
     api = task.session.api
     start = clock()
     for k in range(steps):

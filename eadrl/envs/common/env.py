@@ -24,15 +24,20 @@ from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.features import ClassicManoeuvres
 from eadrl.envs.common.task import TRUNCATION_REASONS, NavigationTask
 
+#: actions of up to this many entries are checked entry by entry in Python (faster than numpy's reductions there)
+_SMALL_ACTION = 32
+
 
 def validate_actions(action: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    """Check an action's shape and finiteness and clip it to [-1, 1].
+    """Check an action's shape and finiteness and clip it to [-1, 1] (a new float64 array).
 
     :raises ValueError: wrong shape or a NaN / infinite entry
     """
-    array = np.asarray(action, dtype=np.float64)
+    array = np.array(action, dtype=np.float64)
     if array.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {array.shape}")
+    if array.size <= _SMALL_ACTION and all(-1.0 <= v <= 1.0 for v in array.ravel().tolist()):
+        return array  # inside the box (the usual case): nothing to clip, and NaN fails the test
     with np.errstate(invalid="ignore", over="ignore"):
         total = array.sum()  # one reduction: NaN or inf anywhere makes the sum non-finite (so may huge finite values)
     if not np.isfinite(total) and not np.isfinite(array).all():
@@ -59,8 +64,12 @@ class EpisodeBook:
     def record(self, rewards: NDArray[np.float64], outcomes: list[str | None]) -> None:
         """Book one step for the agents that were active, and mark those whose episode ended at this step."""
         active = self.active
-        self.returns += np.where(active, rewards, 0.0)
-        self.lengths += active
+        if len(outcomes) == 1 and active[0]:  # one running agent: the same sum without array arithmetic
+            self.returns[0] += rewards[0]
+            self.lengths[0] += 1
+        else:
+            self.returns += np.where(active, rewards, 0.0)
+            self.lengths += active
         for i, reason in enumerate(outcomes):
             if reason is not None and active[i]:
                 self.reasons[i] = reason
@@ -166,17 +175,14 @@ class NavigationEnv(_TaskEnv):
             raise RuntimeError("step() called after the episode ended; call reset() first")
         actions = validate_actions(action, self._action_shape)[None, :]
         rewards, _, outcomes = self._step_task(actions)
-        reason = outcomes[0]
-        info: dict[str, Any] = {
-            "reward_terms": self._terms(0),
-            "trace": {**self.task.trace_rows()[0], "reward": float(rewards[0])},
-        }
+        reason, reward = outcomes[0], float(rewards[0])
+        info: dict[str, Any] = {"reward_terms": self._terms(0), "trace": {**self.task.trace_rows()[0], "reward": reward}}
         if reason is not None:
             info["termination_reason"] = reason
             info["episode_metrics"] = self.book.metrics(self.task, 0)
         terminated = reason is not None and reason not in TRUNCATION_REASONS
         truncated = reason in TRUNCATION_REASONS
-        return self.task.layout.normalise(self.task.observe()[0]), float(rewards[0]), terminated, truncated, info
+        return self.task.layout.normalise(self.task.observe()[0]), reward, terminated, truncated, info
 
 
 class JointNavigationEnv(_TaskEnv):

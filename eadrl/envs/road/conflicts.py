@@ -53,8 +53,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Final, NamedTuple
+from typing import Any, Final, NamedTuple
 
 LEAD: Final = "lead"
 FOLLOW: Final = "follow"
@@ -134,9 +133,8 @@ class KindState(NamedTuple):
 NO_KIND = KindState()
 
 
-@dataclass(frozen=True, slots=True)
-class ConflictSnapshot:
-    """What :meth:`ConflictTracker.update` found at one step.
+class ConflictSnapshot(NamedTuple):
+    """What :meth:`ConflictTracker.update` found at one step (a named tuple: immutable, cheap to build every step).
 
     :param time_s: simulation time [s]
     :param kinds: the worst encounter per kind (every kind of :data:`KINDS` present)
@@ -286,15 +284,6 @@ def time_to_collision(ego: CarState, other: CarState, horizon_s: float = HORIZON
     return encounter(ego, other, horizon_s).ttc_s
 
 
-class _Worst:
-    """Running minima of one kind within one step."""
-
-    __slots__ = ("gap_m", "nearest_vehicle", "ttc_s", "ttc_vehicle")
-
-    def __init__(self) -> None:
-        self.ttc_s, self.ttc_vehicle, self.gap_m, self.nearest_vehicle = _INF, "", _INF, ""
-
-
 class _PetState:
     """One foe's conflict area and both cars' entry/exit times (inf: not yet; -inf entry: before first seen)."""
 
@@ -365,7 +354,7 @@ class ConflictTracker:
         horizon, previous, pet_states = self.horizon_s, self._encounters, self._pet
         encounters: dict[str, Encounter] = {}
         pets: dict[str, float] = {}
-        worst = {k: _Worst() for k in KINDS}
+        worst: dict[str, list[Any]] = {}  # kind -> running minima [TTC, its car, gap, its car] of this step
         for vid, (ox, oy, oh, ov, ol, ow) in others.items():
             cb, sb = math.cos(oh), math.sin(oh)
             dx, dy = ox - ex, oy - ey
@@ -375,11 +364,13 @@ class ConflictTracker:
             before = previous.get(vid)
             kind = _kind(cos_dh, dx * ca + dy * sa >= 0.0, None if before is None else before[0])
             encounters[vid] = Encounter(kind, ttc, gap)
-            w = worst[kind]
-            if ttc < w.ttc_s:
-                w.ttc_s, w.ttc_vehicle = ttc, vid
-            if gap < w.gap_m:
-                w.gap_m, w.nearest_vehicle = gap, vid
+            w = worst.get(kind)
+            if w is None:
+                w = worst[kind] = [_INF, "", _INF, ""]
+            if ttc < w[0]:
+                w[0], w[1] = ttc, vid
+            if gap < w[2]:
+                w[2], w[3] = gap, vid
             st = pet_states.get(vid)
             if st is None and kind == CROSSING:
                 st = pet_states[vid] = _PetState()
@@ -393,15 +384,17 @@ class ConflictTracker:
             for vid in [v for v, st in pet_states.items() if st.t_prev < stale]:
                 del pet_states[vid]
         out: dict[str, KindState] = {}
-        for k, w in worst.items():
-            if not w.nearest_vehicle:
+        for k in KINDS:
+            w = worst.get(k)
+            if w is None or not w[3]:
                 out[k] = NO_KIND
                 continue
-            out[k] = KindState(w.ttc_s, w.ttc_vehicle, w.gap_m, w.nearest_vehicle)
-            if w.ttc_s < self.min_ttc_s[k]:
-                self.min_ttc_s[k] = w.ttc_s
-            if w.gap_m < self.min_gap_m[k]:
-                self.min_gap_m[k] = w.gap_m
+            ttc, vehicle, gap, nearest = w
+            out[k] = KindState(ttc, vehicle, gap, nearest)
+            if ttc < self.min_ttc_s[k]:
+                self.min_ttc_s[k] = ttc
+            if gap < self.min_gap_m[k]:
+                self.min_gap_m[k] = gap
         for pet in pets.values():
             self.min_pet_s = min(self.min_pet_s, pet)
         return ConflictSnapshot(time_s, out, encounters, pets)

@@ -68,6 +68,7 @@ from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Fe
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
+from eadrl.envs.road.conflicts import CROSSING, FOLLOW, KINDS, LEAD, NO_KIND, ONCOMING, KindState
 from eadrl.envs.road.crash import OFF_ROAD
 from eadrl.envs.road.networks import (
     EGO_VTYPE,
@@ -129,6 +130,10 @@ CLASSIC_META_ACTIONS: dict[str, str] = {
 }  # fmt: skip
 #: distance cap of the route-guidance feature [m]
 GUIDANCE_RANGE_M = 500.0
+#: positions of the reward terms set once per decision in ``RoadTask.reward_term_names``
+_PROGRESS, _ARRIVAL, _CRASH = (tuple(DEFAULT_REWARD_WEIGHTS).index(name) for name in ("progress", "arrival", "crash"))
+#: no conflict of any kind (before the first SUMO step)
+_NO_CONFLICTS: dict[str, KindState] = dict.fromkeys(KINDS, NO_KIND)
 
 
 class RoadTask(NavigationTask):
@@ -200,6 +205,8 @@ class RoadTask(NavigationTask):
         self.scenario: Scenario = Scenario()
         self.time_s = 0.0
         self._warm_paths: dict[float, list[Path]] = {}  # traffic scale -> warm state files
+        #: SUMO arguments the episode's simulation was loaded with (warm state and seed): its traffic, without the ego
+        self.episode_sumo_args: list[str] = []
 
     # ------------------------------------------------------------------ the perception, by name
     @property
@@ -433,7 +440,8 @@ class RoadTask(NavigationTask):
         states = self.warm_states(scale)
         seed = int(rng.integers(0, 2**31 - 1))
         state = states[int(rng.integers(len(states)))]
-        self.session.load([*self.sumo_args(scale, seed), "--load-state", str(state)])
+        self.episode_sumo_args = [*self.sumo_args(scale, seed), "--load-state", str(state)]
+        self.session.load(self.episode_sumo_args)
         self.api = api = self.session.api
         for _ in range(int(rng.integers(0, round(cfg.start_jitter_s / cfg.step_length_s) + 1))):
             api.simulationStep()
@@ -554,13 +562,13 @@ class RoadTask(NavigationTask):
         if not active[0]:
             return
         cfg = self.config
-        self.last_action = actions[0].tolist()
+        self.last_action = action = actions[0].tolist()
         self._fresh_meta = True
         dt = cfg.step_length_s
         terms, done = [0.0] * len(self.reward_term_names), 0
         s_start = self.s_m
         for _ in range(self.substeps):
-            accel, steer = (0.0, 0.0) if self.sumo_drives else self._commands(self.last_action)
+            accel, steer = (0.0, 0.0) if self.sumo_drives else self._commands(action)
             s_before = self.s_m
             if not self._advance(accel, steer):
                 break
@@ -571,22 +579,24 @@ class RoadTask(NavigationTask):
                 break
         self._complete_perception()
         self.step_index += 1
-        self._terms = np.array([terms]) / max(done, 1)  # the mean over the SUMO steps of the decision
-        names = self.reward_term_names
-        self._terms[0, names.index("progress")] = (self.s_m - s_start) / max(self.route.length_m - self.s_start_m, 1.0)
-        if self._outcome is None:
-            if self.s_m >= self.route.length_m - cfg.arrival_margin_m:
-                self._outcome = "arrived"
+        done = max(done, 1)
+        terms = [t / done for t in terms]  # the mean over the SUMO steps of the decision
+        route, outcome = self.route, self._outcome
+        terms[_PROGRESS] = (self.s_m - s_start) / max(route.length_m - self.s_start_m, 1.0)
+        if outcome is None:
+            if self.s_m >= route.length_m - cfg.arrival_margin_m:
+                outcome = "arrived"
             elif self.time_s >= cfg.duration_s - 1e-9:
-                self._outcome = "timeout"
-        if self._outcome == "arrived":
-            self._terms[0, names.index("arrival")] = 1.0
-        if self._outcome in ("crash", "off_road"):
-            self._terms[0, names.index("crash")] = -1.0
-            if self._outcome == "off_road":
-                self.crash_type = OFF_ROAD
-        if self._outcome is not None:
-            self.final_reason = self._outcome
+                outcome = "timeout"
+        if outcome is not None:
+            if outcome == "arrived":
+                terms[_ARRIVAL] = 1.0
+            elif outcome in ("crash", "off_road"):
+                terms[_CRASH] = -1.0
+                if outcome == "off_road":
+                    self.crash_type = OFF_ROAD
+            self._outcome = self.final_reason = outcome
+        self._terms = np.array([terms])
 
     def _advance(self, accel_m_s2: float, steer_rad: float) -> bool:
         """One SUMO step: integrate the bicycle, push the ego into SUMO, run the scenario and SUMO, sense.
@@ -743,38 +753,39 @@ class RoadTask(NavigationTask):
         return math.atan(p.wheelbase_m * curvature)
 
     def _step_terms(self, s_before: float, dt: float) -> tuple[float, ...]:
-        """Unweighted reward terms of one SUMO step (progress, arrival and crash are set per decision)."""
-        cfg, perception = self.config, self.perception
+        """Unweighted reward terms of one SUMO step, in the order of ``reward_term_names`` (progress, arrival and crash
+        are set per decision)."""
+        cfg, perception, b = self.config, self.perception, self.bicycle
         target = max(
             min(cfg.target_speed_m_s, perception.speed_limit_m_s or cfg.target_speed_m_s, perception.advisory_speed_m_s), 1.0
         )
-        along = (self.s_m - s_before) / dt
+        along = (perception.s_m - s_before) / dt
         speed_term = -min(((along - target) / target) ** 2, 1.0)
-        half_width = 0.5 * self.lane_width_m
-        lane_keeping = -min((self.lateral_offset_m / half_width) ** 2, 1.0) if self.lane_id else -1.0
-        speed = self.bicycle.speed_m_s
+        half_width = 0.5 * perception.lane_width_m
+        lane_keeping = -min((perception.lateral_offset_m / half_width) ** 2, 1.0) if perception.lane_id else -1.0
+        speed = b.speed_m_s
         excess_lateral = self.lateral_accel_m_s2 - speed * speed * perception.curvature_1_m
-        comfort = -min((self.bicycle.accel_m_s2**2 + excess_lateral**2) / cfg.comfort_accel_m_s2**2, 1.0)
+        comfort = -min((b.accel_m_s2**2 + excess_lateral**2) / cfg.comfort_accel_m_s2**2, 1.0)
         jerk = -min((self.jerk_m_s3 / cfg.comfort_jerk_m_s3) ** 2, 1.0)
-        lead = perception.lead
+        lead, kinds = perception.lead, self._conflict_kinds()
         headway = lead.gap_m / speed if speed > 0.1 else math.inf
-        ttc = min(lead.ttc_s, self._conflict_ttc("crossing"), self._conflict_ttc("oncoming"))
+        ttc = min(lead.ttc_s, kinds[CROSSING].ttc_s, kinds[ONCOMING].ttc_s)
         danger = max(0.0, 1.0 - ttc / cfg.safe_ttc_s, 1.0 - headway / cfg.safe_headway_s)
         return 0.0, speed_term, lane_keeping, comfort, jerk, -min(danger, 1.0), 0.0, 0.0
 
-    def _conflict_ttc(self, kind: str) -> float:
-        """Least TTC of this step's conflicts of ``kind`` [s] (inf if none)."""
+    def _conflict_kinds(self) -> Mapping[str, KindState]:
+        """The worst conflict of each kind at this step (none of any kind before the first step)."""
         conflicts = self.perception.conflicts
-        return math.inf if conflicts is None else conflicts.kinds[kind].ttc_s
+        return _NO_CONFLICTS if conflicts is None else conflicts.kinds
 
     def _book_metrics(self, dt: float) -> None:
         m, b, perception = self.metrics, self.bicycle, self.perception
-        lead = perception.lead
-        m["min_ttc_s"] = min(m["min_ttc_s"], lead.ttc_s, *(self._conflict_ttc(k) for k in ("lead", "crossing", "oncoming")))
+        lead, kinds = perception.lead, self._conflict_kinds()
+        m["min_ttc_s"] = min(m["min_ttc_s"], lead.ttc_s, kinds[LEAD].ttc_s, kinds[CROSSING].ttc_s, kinds[ONCOMING].ttc_s)
         m["min_gap_m"] = min(m["min_gap_m"], lead.gap_m)
         m["min_distance_m"] = min(m["min_distance_m"], perception.nearest_distance_m)
         m["sum_speed"] += b.speed_m_s
-        m["sum_abs_lateral"] += abs(self.lateral_offset_m)
+        m["sum_abs_lateral"] += abs(perception.lateral_offset_m)
         m["max_abs_yaw_rate"] = max(m["max_abs_yaw_rate"], abs(b.yaw_rate_rad_s))
         m["max_abs_lateral_accel"] = max(m["max_abs_lateral_accel"], abs(self.lateral_accel_m_s2))
         m["distance_m"] += b.speed_m_s * dt
@@ -825,7 +836,8 @@ class RoadTask(NavigationTask):
         for car in nearby:
             row += [1.0, car.x_m, car.y_m, car.relative_heading_rad, car.speed_m_s, car.length_m]
         row += [0.0] * (6 * (N_NEARBY - len(nearby)))
-        row += [min(self._conflict_ttc(kind), cap) for kind in ("crossing", "oncoming", "follow")]
+        kinds = self._conflict_kinds()
+        row += (min(kinds[CROSSING].ttc_s, cap), min(kinds[ONCOMING].ttc_s, cap), min(kinds[FOLLOW].ttc_s, cap))
         return np.array([row])
 
     def reward_terms(self) -> NDArray[np.float64]:
@@ -835,7 +847,7 @@ class RoadTask(NavigationTask):
         return [self._outcome]
 
     def trace_rows(self) -> list[dict[str, float | int | str]]:
-        b, perception = self.bicycle, self.perception
+        b, perception, kinds = self.bicycle, self.perception, self._conflict_kinds()
         lead = perception.lead
         nearest = perception.nearby[0] if perception.nearby else None
         return [
@@ -859,9 +871,9 @@ class RoadTask(NavigationTask):
                 "route_lane_change": perception.route_lane_change,
                 "lead_gap_m": lead.gap_m,
                 "lead_ttc_s": lead.ttc_s,
-                "crossing_ttc_s": self._conflict_ttc("crossing"),
-                "oncoming_ttc_s": self._conflict_ttc("oncoming"),
-                "follow_ttc_s": self._conflict_ttc("follow"),
+                "crossing_ttc_s": kinds[CROSSING].ttc_s,
+                "oncoming_ttc_s": kinds[ONCOMING].ttc_s,
+                "follow_ttc_s": kinds[FOLLOW].ttc_s,
                 "nearest_distance_m": nearest.distance_m if nearest else math.inf,
                 "nearest_relative_heading_rad": nearest.relative_heading_rad if nearest else 0.0,
                 "junction_distance_m": perception.junction_distance_m,
