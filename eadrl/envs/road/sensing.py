@@ -44,6 +44,8 @@ EGO_ID = "ego"
 SENSING_RANGE_M = 60.0
 #: variables of the context subscription
 SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_SPEED)
+#: variables of the ego's own subscription (and its leader, subscribed with the look-ahead as parameter)
+EGO_SUBSCRIBED = (tc.VAR_LANE_ID, tc.VAR_LANEPOSITION_LAT)
 #: neighbour slots along the lanes: (name, getNeighbors mode or None for the ego lane, leader?)
 NEIGHBOUR_SLOTS: tuple[tuple[str, int | None, bool], ...] = (
     ("left_lead", 2, True),
@@ -164,6 +166,14 @@ class Sensor:
         self._others: dict[str, CarState] = {}
         self.conflicts.reset()
 
+    def subscribe(self, api: Any) -> None:
+        """Subscribe to what :meth:`sense` reads of the ego after every SUMO step: the cars around it (a context
+        subscription) and its own lane, lateral position and leader (one result dict instead of a call each)."""
+        vehicle = api.vehicle
+        vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, SENSING_RANGE_M, list(SUBSCRIBED))
+        vehicle.subscribe(EGO_ID, list(EGO_SUBSCRIBED))
+        vehicle.subscribeLeader(EGO_ID, self.config.observation_range_m)  # added to the variables above
+
     def sense(self, api: Any, bicycle: KinematicBicycle, time_s: float) -> Perception:
         """What every SUMO step needs of the ego's perception after the step just taken (``time_s`` episode time [s]);
         :meth:`complete` adds the rest while the simulation is still at that step."""
@@ -178,26 +188,29 @@ class Sensor:
         p.speed_m_s = b.speed_m_s
         position = self._route_frame(p, route.lane_position_list[sample])
         vehicle = api.vehicle
-        p.lane_id = vehicle.getLaneID(EGO_ID)
+        ego = vehicle.getSubscriptionResults(EGO_ID)
+        p.lane_id = ego[tc.VAR_LANE_ID]
         info = self.lanes.get(p.lane_id)
         # SUMO maps no lane to a car it cannot place on one, but also, for a step, to one exactly at the joint of an
         # internal lane and the next edge: off the network counts as off-road only outside the route edge's lanes
         p.off_road = info is None and not -0.5 <= position <= route.n_lanes[route.edges[p.edge_index]] - 0.5
+        rerouted = False
         if info is not None:
             p.speed_limit_m_s = info.speed_limit_m_s
             if not p.lane_id.startswith(":"):
-                sumo_lateral = vehicle.getLateralLanePosition(EGO_ID)
+                sumo_lateral = ego[tc.VAR_LANEPOSITION_LAT]
                 half = 0.5 * info.width_m
                 p.off_road = (info.index == 0 and sumo_lateral < -half) or (
                     info.index == info.n_lanes - 1 and sumo_lateral > half and not info.opposite_on_left
                 )
-                self._keep_route(vehicle, p.lane_id)
+                rerouted = self._keep_route(vehicle, p.lane_id)
         limit = p.speed_limit_m_s or b.params.max_speed_m_s
         p.advisory_speed_m_s = min(
             route.curve_speeds.speed_m_s(s, ADVISORY_LATERAL_ACCEL_M_S2, ADVISORY_DECEL_M_S2, ADVISORY_REACH_M), limit
         )
         cars = api.vehicle.getContextSubscriptionResults(EGO_ID) or {}
-        found = vehicle.getLeader(EGO_ID, cfg.observation_range_m)
+        # the subscribed leader was found on the route before a new one was given
+        found = vehicle.getLeader(EGO_ID, cfg.observation_range_m) if rerouted else ego[tc.VAR_LEADER]
         if found and found[0]:  # TraCI: None, libsumo: ("", -1)
             p.lead = self._neighbour(vehicle, cars, found[0], found[1], True, p.speed_m_s)
         self._surroundings(api, b, time_s, p, cars)
@@ -301,20 +314,23 @@ class Sensor:
         """Inside a junction the route-frame lane counts on the next edge; clamp it to the incoming edge's lanes."""
         return min(lane, self.route.n_lanes[incoming_edge] - 1)
 
-    def _keep_route(self, vehicle: Any, lane_id: str) -> None:
-        """Give the ego its route back when ``moveToXY`` replaced it (after leaving the route's lanes)."""
+    def _keep_route(self, vehicle: Any, lane_id: str) -> bool:
+        """Give the ego its route back when ``moveToXY`` replaced it (after leaving the route's lanes); True if it
+        was given."""
         if lane_id == self._route_lane:
-            return
+            return False
         self._route_lane = lane_id
         edge = lane_id.rsplit("_", 1)[0]
         if edge == self._route_edge:
-            return
+            return False
         self._route_edge = edge
         edges = self.route.edges
         if edge in edges:
             remaining = edges[edges.index(edge) :]
             if tuple(vehicle.getRoute(EGO_ID))[vehicle.getRouteIndex(EGO_ID) :] != remaining:
                 vehicle.setRoute(EGO_ID, list(remaining))
+                return True
+        return False
 
     def _surroundings(
         self, api: Any, b: KinematicBicycle, time_s: float, p: Perception, cars: dict[str, dict[int, Any]]

@@ -60,7 +60,6 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
-import traci.constants as tc
 from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
@@ -87,7 +86,6 @@ from eadrl.envs.road.sensing import (
     EGO_ID,
     NEIGHBOUR_SLOTS,
     SENSING_RANGE_M,
-    SUBSCRIBED,
     Neighbour,
     Perception,
     Sensor,
@@ -450,7 +448,7 @@ class RoadTask(NavigationTask):
         self.start_time_s = api.simulation.getTime() + cfg.step_length_s
         front_x, front_y = api.vehicle.getPosition(EGO_ID)
         self.bicycle.reset_from_sumo(front_x, front_y, api.vehicle.getAngle(EGO_ID), api.vehicle.getSpeed(EGO_ID))
-        api.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, SENSING_RANGE_M, list(SUBSCRIBED))
+        self.sensor.subscribe(api)
         # Per-episode state.
         self.step_index = 0
         self.sensor.reset(float(api.vehicle.getMinGap(EGO_ID)))
