@@ -2,16 +2,16 @@
 
 ``BatchedSeaEnv(64, "eadrl/SeaMultiVessel-v0")`` behaves as 64 copies of the single env side by side (a
 ``SyncVectorEnv`` of them with the same autoreset mode): with the same seeds and actions it gives the same
-observations, rewards, terminations and truncations bit for bit, across autoresets too (``tests/envs/maritime/
-test_batched.py``), and the same episode metrics and trace rows. It steps every scene in one pass over (B, N)
-arrays (:class:`BatchedMaritimeTask`): the vessel dynamics (:class:`~eadrl.envs.maritime.dynamics.
-StackedFleetDynamics`), LOS guidance (:class:`~eadrl.envs.maritime.guidance.StackedPaths`), the pairwise risk and
-COLREGs classification (their functions take a leading scene axis), the COLREGs monitor
-(:class:`~eadrl.envs.maritime.colregs.StackedColregsMonitor`), scripted targets, outcomes, reward terms,
-observations and trace values. What stays per scene: drawing and setting up a scene at reset (each scene keeps its
-own :class:`~eadrl.envs.maritime.task.MaritimeTask` for that, and for its episode metrics at the end), scripted
-course changes when they fall due, the narrow-phase hull overlap test of vessels that come within half their
-lengths, and building the info dicts of episodes that end.
+observations, rewards, terminations and truncations bit for bit, across autoresets too
+(``tests/envs/maritime/test_batched.py``), and the same episode metrics and trace rows. It steps every scene in one
+pass over (B, N) arrays (:class:`BatchedMaritimeTask`): the vessel dynamics
+(:class:`~eadrl.envs.maritime.dynamics.StackedFleetDynamics`), LOS guidance
+(:class:`~eadrl.envs.maritime.guidance.StackedPaths`), the pairwise risk and COLREGs classification (their functions
+take a leading scene axis), the COLREGs monitor (:class:`~eadrl.envs.maritime.colregs.StackedColregsMonitor`),
+scripted targets, outcomes, reward terms, observations and trace values. What stays per scene: drawing and setting
+up a scene at reset (each scene keeps its own :class:`~eadrl.envs.maritime.task.MaritimeTask` for that, and for its
+episode metrics at the end), scripted course changes when they fall due, the narrow-phase hull overlap test of
+vessels that come within half their lengths, and building the info dicts of episodes that end.
 
 Scenes are padded to ``max_vessels`` vessels; padding vessels never exist for the other vessels (they are treated as
 having left the scene). Supported: :data:`SUPPORTED_ENVS` with vessels of the default model and size, no land, no
@@ -21,7 +21,7 @@ its reset.
 Autoreset (``metadata["autoreset_mode"]``): gymnasium's :class:`~gymnasium.vector.AutoresetMode`, by default
 ``NEXT_STEP`` as in gymnasium's own vector envs. ``SAME_STEP`` resets a finished scene in the step it ends
 (``infos["final_obs"]`` and ``infos["final_info"]`` hold its last observation and info; what SB3 needs,
-:class:`~eadrl.envs.common.vec_env.VectorEnvToVecEnv`). ``DISABLED`` leaves resets to the caller
+:class:`~eadrl.envs.common.vec_env.VectorEnvAdapter`). ``DISABLED`` leaves resets to the caller
 (``reset(options={"reset_mask": ...})``); until then a finished scene idles: its action is ignored, it returns its
 final observation, reward 0 and no flags.
 

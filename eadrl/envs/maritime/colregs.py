@@ -797,7 +797,7 @@ class StackedColregsMonitor(ColregsMonitor):
         planned: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """:meth:`ColregsMonitor.update_of` of every scene; ``time_s`` is the (S, 1, 1) array of the scenes' times."""
-        time = np.asarray(time_s, dtype=np.float64)
+        time = np.array(time_s, dtype=np.float64)  # a copy: kept as the previous update's times
         if time.shape != self._prev_time_s.shape or not (time >= self._prev_time_s).all():  # type: ignore[union-attr]
             raise ValueError(
                 f"StackedColregsMonitor.update: expected the scenes' times as an {np.shape(self._prev_time_s)} array, "
