@@ -272,12 +272,6 @@ class RouteGeometry:
         links = self.lane_links[edge_index]
         return links[min(links, key=lambda j: (abs(j - lane), j))]
 
-    def lane_of(self, s_m: float, lateral_m: float) -> float:
-        """Fractional lane index of a point at arc length ``s_m`` and lateral distance ``lateral_m`` from the line (on
-        the route edge of :meth:`locate`; inside a junction, lanes are counted as on the edge it leads to)."""
-        k = self.locate(s_m)[0]
-        return self.at(self.lane_position_list, s_m) + lateral_m / self.lane_width_m[self.edges[k]]
-
     def project(self, x_m: float, y_m: float, hint: int = -1) -> tuple[float, float, int]:
         """Arc length and signed lateral distance (positive to the left) of a point.
 
@@ -319,12 +313,16 @@ class RouteGeometry:
         k = bisect.bisect_right(self._junction_exit, s_m)
         return self.junctions[k] if k < len(self.junctions) else None
 
-    def locate(self, s_m: float) -> tuple[int, float]:
-        """Route edge index and position along it [m] of arc length ``s_m`` (junction gaps go to the next edge)."""
+    def edge_index_at(self, s_m: float) -> int:
+        """Route edge index of arc length ``s_m`` (junction gaps go to the next edge)."""
         ends = self.edge_end_list
-        k = min(bisect.bisect_left(ends, s_m), len(ends) - 1)
+        return min(bisect.bisect_left(ends, s_m), len(ends) - 1)
+
+    def locate(self, s_m: float) -> tuple[int, float]:
+        """Route edge index (:meth:`edge_index_at`) and position along it [m] of arc length ``s_m``."""
+        k = self.edge_index_at(s_m)
         start = self.edge_start_list[k]
-        return k, min(max(s_m - start, 0.0), ends[k] - start)
+        return k, min(max(s_m - start, 0.0), self.edge_end_list[k] - start)
 
 
 class _Polyline:

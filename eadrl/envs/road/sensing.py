@@ -230,14 +230,15 @@ class Sensor:
         """Route-frame lane, lateral offset from its centre, lanes either side and the route guidance; the fractional
         lane index of the front bumper (``line_lane``: the reference line's, at the ego)."""
         route, s = self.route, p.s_m
-        p.edge_index = k = route.locate(s)[0]
+        p.edge_index = k = route.edge_index_at(s)
         edge = route.edges[k]
         n = route.n_lanes[edge]
         inside = k > 0 and s < route.edge_start_list[k]  # inside a junction: lanes of either edge
         if inside:
             n = max(n, route.n_lanes[route.edges[k - 1]])
         p.lane_width_m = width = route.lane_width_m[edge]
-        position = line_lane + p.route_lateral_m / width  # RouteGeometry.lane_of
+        # fractional lane index of the front bumper on the edge (inside a junction: on the edge it leads to)
+        position = line_lane + p.route_lateral_m / width
         if inside:
             # inside a junction the lanes run parallel to the reference line (its lane index goes from the lane it
             # leaves to the lane it enters): count whole lane widths from the line, continuous at both ends

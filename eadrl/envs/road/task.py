@@ -651,7 +651,7 @@ class RoadTask(NavigationTask):
         does)."""
         self._follow_target_lane()
         p, route = self.perception, self.route
-        if self.s_m >= route.edge_start_s_m[p.edge_index]:  # on an edge: the lane it is in, towards the route
+        if self.s_m >= route.edge_start_list[p.edge_index]:  # on an edge: the lane it is in, towards the route
             self.target_lane = p.lane_index
             change, left_m = p.route_lane_change, p.route_lane_distance_m
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * p.speed_m_s):
@@ -677,7 +677,7 @@ class RoadTask(NavigationTask):
                 step = cfg.meta_speed_step_m_s if name == "faster" else -cfg.meta_speed_step_m_s
                 self.meta_speed_m_s = min(max(self.meta_speed_m_s + step, 0.0), p.max_speed_m_s)
             self._fresh_meta = False
-        if settled and self.s_m >= route.edge_start_s_m[k]:  # on the edge, not inside a junction
+        if settled and self.s_m >= route.edge_start_list[k]:  # on the edge, not inside a junction
             change, left_m = route.lane_guidance(k, self.target_lane, self.s_m)
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * speed):
                 self.target_lane += 1 if change > 0 else -1
@@ -702,7 +702,7 @@ class RoadTask(NavigationTask):
         """Distance of the target lane's centre left of the reference line at arc length ``s_m`` [m] (near the ego);
         inside a junction it goes linearly from the target lane before it to the target lane after it."""
         route = self.route
-        k = route.locate(s_m)[0]
+        k = route.edge_index_at(s_m)
         if k == self._target_edge:
             lane, before_lane = self.target_lane, self._previous_target_lane
         elif k > self._target_edge:
@@ -710,8 +710,8 @@ class RoadTask(NavigationTask):
         else:
             lane = before_lane = self._previous_target_lane
         lane = min(lane, route.n_lanes[route.edges[k]] - 1)
-        start = float(route.edge_start_s_m[k])
-        entry = float(route.edge_end_s_m[k - 1]) if k > 0 else start
+        start = route.edge_start_list[k]
+        entry = route.edge_end_list[k - 1] if k > 0 else start
         if s_m >= start or s_m <= entry:
             return self.lane_offset_m(k, lane, s_m)
         before = self.lane_offset_m(k - 1, min(before_lane, route.n_lanes[route.edges[k - 1]] - 1), entry)
