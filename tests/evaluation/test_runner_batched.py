@@ -1,4 +1,4 @@
-"""The sea-encounters suite run through the batched sea env gives exactly the results of one env episode by episode."""
+"""The sea suites run through the batched sea env give exactly the results of one env, episode by episode."""
 
 from __future__ import annotations
 
@@ -31,6 +31,14 @@ def test_batched_suite_results_equal_the_one_env_results(make: Callable[[], Poli
     # 12 episodes in 4 scenes: scenes start new episodes as others end; every family of the suite is in
     one_by_one, steps = evaluate_policy(policy, suite, n_episodes=12, batch_size=1)
     batched, batched_steps = evaluate_policy(policy, suite, n_episodes=12, batch_size=4)
+    pd.testing.assert_frame_equal(one_by_one, batched, check_exact=True)
+    assert batched_steps == steps
+
+
+def test_batched_imazu_cases_equal_the_one_env_results() -> None:
+    policy, suite = make_policy("los"), get_suite("imazu")
+    one_by_one, steps = evaluate_policy(policy, suite, n_episodes=4, batch_size=1)
+    batched, batched_steps = evaluate_policy(policy, suite, n_episodes=4, batch_size=3)
     pd.testing.assert_frame_equal(one_by_one, batched, check_exact=True)
     assert batched_steps == steps
 
