@@ -1,9 +1,11 @@
 """Speed of the road env against bare SUMO and highway-env, measured side by side in one run.
 
 * ``eadrl/RoadHighway-v0`` (straight three-lane highway, about 50 vehicles of cars and trucks, continuous action,
-  the policy's zero action: straight on at constant speed): env steps per second, everything of ``env.step``
-  included (bicycle model, ``moveToXY``, the SUMO step, sensing, reward, trace row). Episodes that end (a crash
-  into a slower leader, the timeout) are reset; resets are timed apart.
+  the policy's zero action: straight on at constant speed), or another road id and settings (``--env``,
+  ``--config``: e.g. ``eadrl/RoadAdverse-v0`` with ``hyperparams/env_configs/road_lane.yaml``, the training
+  studies' task): env SUMO steps per second (decisions per second times the SUMO steps per decision), everything
+  of ``env.step`` included (bicycle model, ``moveToXY``, the SUMO step, sensing, reward, trace row). Episodes that
+  end (a crash into a slower leader, the timeout) are reset; resets are timed apart.
 * Bare ``simulationStep`` with the same traffic: the warm state and seed of the env's episode reloaded
   (``RoadTask.episode_sumo_args``), no ego, no other call. The ratio env / bare is the share of SUMO's own speed the
   env keeps (target 0.6).
@@ -33,39 +35,44 @@ import gymnasium as gym
 import numpy as np
 from machine import cpu_name, version
 
-from eadrl.envs.road.envs import RoadHighwayEnv
+import eadrl  # noqa: F401  (registers the ids)
+from eadrl.envs.road.envs import RoadEnv
+from eadrl.evaluation.compare import load_env_config
 
 
-def road_round(env: RoadHighwayEnv, steps: int, seed: int, clock: Callable[[], float]) -> tuple[float, float, float]:
-    """Env steps/s of one round, then bare SUMO steps/s with the same traffic, and the mean vehicle count."""
+def road_round(env: RoadEnv, steps: int, seed: int, clock: Callable[[], float]) -> tuple[float, float, float]:
+    """Env SUMO steps/s of one round of ``steps`` decisions, then bare SUMO steps/s with the same traffic as many
+    steps, and the mean vehicle count."""
     task = env.task
     env.reset(seed=seed)
     episode_args = task.episode_sumo_args
-    action = np.zeros(2, dtype=np.float32)
-    elapsed, done, counts = 0.0, 0, []
+    action = np.zeros(env.action_space.shape, dtype=np.float32)  # the meta mode's () is its action 0, keep
+    elapsed, done, sumo_steps, counts = 0.0, 0, 0, []
     while done < steps:
+        before = task.metrics["sumo_steps"]
         start = clock()
         _, _, terminated, truncated, _ = env.step(action)
         elapsed += clock() - start
         done += 1
+        sumo_steps += task.metrics["sumo_steps"] - before
         if done % 100 == 0:
             counts.append(task.api.vehicle.getIDCount())
         if terminated or truncated:
             env.reset(seed=seed + done)
-    env_rate = done / elapsed
+    env_rate = sumo_steps / elapsed
     # The same warm traffic without the ego: load the state and seed the env's episode started from, step SUMO alone.
     task.session.load(episode_args)
     api = task.session.api
     start = clock()
-    for k in range(steps):
+    for k in range(sumo_steps):
         api.simulationStep()
         if k % 100 == 0:
             counts.append(api.vehicle.getIDCount())
-    bare_rate = steps / (clock() - start)
+    bare_rate = sumo_steps / (clock() - start)
     return env_rate, bare_rate, float(np.mean(counts))
 
 
-def reset_times_ms(env: RoadHighwayEnv, resets: int, seed: int) -> list[float]:
+def reset_times_ms(env: RoadEnv, resets: int, seed: int) -> list[float]:
     env.reset(seed=seed)  # warm states built or found
     times = []
     for k in range(resets):
@@ -105,7 +112,9 @@ def highway_env_round(steps: int, seed: int, clock: Callable[[], float]) -> tupl
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=1000, help="env and bare SUMO steps per round")
+    parser.add_argument("--env", default="eadrl/RoadHighway-v0", help="a road env id")
+    parser.add_argument("--config", default=None, help="a YAML file of the env's settings (RoadConfig fields)")
+    parser.add_argument("--steps", type=int, default=1000, help="env decisions per round (and as many bare SUMO steps)")
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--resets", type=int, default=50)
     parser.add_argument("--highway-env-steps", type=int, default=300, help="0 skips highway-env")
@@ -118,7 +127,10 @@ def main() -> None:
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
     clock = time.perf_counter if args.clock == "wall" else time.process_time
-    env = RoadHighwayEnv({"duration_s": 1000.0})
+    settings = load_env_config(args.config, args.env) if args.config else {}
+    env = gym.make(args.env, config={**settings, "duration_s": 1000.0}).unwrapped
+    if not isinstance(env, RoadEnv):
+        raise SystemExit(f"--env {args.env}: not a road env")
     env_rates, bare_rates, counts, highway_rates, highway_counts = [], [], [], [], []
     try:
         resets = reset_times_ms(env, args.resets, args.seed)
@@ -127,7 +139,7 @@ def main() -> None:
             env_rates.append(env_rate)
             bare_rates.append(bare_rate)
             counts.append(count)
-            if args.highway_env_steps and version("highway-env") != "not installed":
+            if args.highway_env_steps and version("highway-env") != "not installed" and env.task.substeps == 1:
                 rate, vehicles = highway_env_round(args.highway_env_steps, args.seed + r, clock)
                 highway_rates.append(rate)
                 highway_counts.append(vehicles)
@@ -141,12 +153,13 @@ def main() -> None:
         f"highway-env {version('highway-env')}"
     )
     per_round = f"env {[round(x) for x in env_rates]}, bare {[round(x) for x in bare_rates]}"
-    print(f"clock: {args.clock}; rounds: {args.rounds} x {args.steps} steps (medians; per round: {per_round})")
+    print(f"env: {args.env}{f' with {args.config}' if args.config else ''}, {env.task.substeps} SUMO step(s) per decision")
+    print(f"clock: {args.clock}; rounds: {args.rounds} x {args.steps} decisions (medians; per round: {per_round})")
     print()
     print("| measurement | value |")
     print("|---|---|")
     print(f"| vehicles on the road (mean) | {statistics.mean(counts):.0f} |")
-    print(f"| eadrl/RoadHighway-v0 env steps/s | {env_rate:,.0f} |")
+    print(f"| {args.env} env SUMO steps/s | {env_rate:,.0f} |")
     print(f"| bare libsumo simulationStep/s, same traffic | {bare_rate:,.0f} |")
     print(f"| ratio env / bare (median over rounds) | {ratio:.2f} |")
     print(f"| reset (warm traffic), median of {len(resets)} | {statistics.median(resets):.1f} ms |")
@@ -156,7 +169,7 @@ def main() -> None:
         label = f"highway-env highway-v0 ContinuousAction 10 Hz env steps/s ({statistics.mean(highway_counts):.0f} vehicles)"
         print(f"| {label} | {highway:,.1f} |")
         print(f"| road env / highway-env | {env_rate / highway:,.0f}x |")
-    else:
+    elif version("highway-env") == "not installed":
         print("| highway-env | not installed (pip install highway-env) |")
 
 
