@@ -108,7 +108,7 @@ def test_the_bundled_model_is_listed_in_the_manifest_and_acts_as_sb3_loads_it(mo
     forbid_cloudpickle(monkeypatch)
     safe = load_model(BUNDLED_EBG_MODEL, EADRL)
     assert_same_model(safe, trusted, obs)
-    assert safe.switch_step == 8_000 and safe.stage == 2
+    assert safe.switch_step == 13_000 and safe.stage == 2  # as models/README.md says
 
 
 def test_a_bundled_model_with_another_digest_or_unlisted_is_refused(
