@@ -210,7 +210,7 @@ class HeadingSpeedAutopilot:
 
     @property
     def integrators(self) -> NDArray[np.float64]:
-        """(*batch_shape, 2, N) integrator states, stored multiplied by their gains [rudder rad, thrust N]; writeable (to
+        """``(*batch_shape, 2, N)`` integrator states, stored multiplied by their gains [rudder rad, thrust N]; writeable (to
         carry a scene's autopilot from one stack to another)."""
         return self._integral
 
@@ -280,10 +280,10 @@ class HeadingSpeedAutopilot:
         The heading set-point is replaced by the equivalent angle within pi of the current heading, so that later
         errors ``reference - heading`` need no wrapping while the set-point is held.
 
-        :param heading_rad: (*batch_shape, N) current headings [rad]
-        :param heading_ref_rad: (*batch_shape, N) heading set-points [rad]
-        :param speed_ref_m_s: (*batch_shape, N) surge-speed set-points [m/s]
-        :param out: (*batch_shape, 4, N) receives [set-point part of the unsaturated demands plus the integrators (rows
+        :param heading_rad: ``(*batch_shape, N)`` current headings [rad]
+        :param heading_ref_rad: ``(*batch_shape, N)`` heading set-points [rad]
+        :param speed_ref_m_s: ``(*batch_shape, N)`` surge-speed set-points [m/s]
+        :param out: ``(*batch_shape, 4, N)`` receives [set-point part of the unsaturated demands plus the integrators (rows
             rudder, thrust); references heading + wrap(heading_ref - heading), u_ref]
         """
         reference = out[..., 2:, :]
@@ -302,12 +302,12 @@ class HeadingSpeedAutopilot:
     ) -> NDArray[np.float64]:
         """Saturated demands from a signal; advances the integrators and writes them into the offset.
 
-        :param signal: (*batch_shape, 4, N) signal of the current state (module docstring)
+        :param signal: ``(*batch_shape, 4, N)`` signal of the current state (module docstring)
         :param integration_gains: (2, N) from :meth:`integration_gains`
-        :param integrate: (*batch_shape, 1, N) bool mask of vessels whose integrators advance, all when None
-        :param offset: (*batch_shape, 4, N) or (*batch_shape, 2, N) offset whose first two rows (demand offsets) are
+        :param integrate: ``(*batch_shape, 1, N)`` bool mask of vessels whose integrators advance, all when None
+        :param offset: ``(*batch_shape, 4, N)`` or ``(*batch_shape, 2, N)`` offset whose first two rows (demand offsets) are
             updated in place
-        :return: (*batch_shape, 2, N) demands [rudder_rad, thrust_n], a view of internal scratch valid until the next call
+        :return: ``(*batch_shape, 2, N)`` demands [rudder_rad, thrust_n], a view of internal scratch valid until the next call
         """
         clipped, free = self._clipped, self._free
         np.maximum(signal, self._lower, out=clipped)
