@@ -9,11 +9,11 @@ lines must hash alike, i.e. the outputs must be equal bit for bit and type for t
 The recording, ``tests/fixtures/sea_step_regression.json.gz``, was made with the code of commit d2b5836 (before
 issue 13). Regenerate it only for an intended change of the envs' results::
 
-    python tests/envs/maritime/test_step_regression.py --record
+    python -m tests.envs.maritime.test_step_regression --record
 
 Bit-exact results depend on the machine: numpy picks its SIMD kernels (exp, sin, ...) and OpenBLAS its matrix
-kernels by CPU. The recording keeps the :func:`platform_signature` it was made on, and the test is skipped on a
-machine with another one (record there to check a change on it).
+kernels by CPU. The recording keeps the :func:`~tests.step_recording.platform_signature` it was made on, and the
+test is skipped on a machine with another one (record there to check a change on it).
 
 To see *what* differs, print the lines of a case (``--print CASE``) here and in a worktree of the recorded commit
 and diff the two.
@@ -21,12 +21,6 @@ and diff the two.
 
 from __future__ import annotations
 
-import ctypes
-import gzip
-import hashlib
-import json
-import platform
-import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -40,50 +34,9 @@ import eadrl  # noqa: F401  (registers the ids)
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaParallelEnv
 from eadrl.envs.maritime.land import LandMap
 from eadrl.envs.maritime.scenario import Manoeuvre, RecordedTrack, Scenario, VesselSpec
+from tests.step_recording import assert_lines_match, command_line, line, platform_signature, read_recording
 
 FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "sea_step_regression.json.gz"
-
-
-def platform_signature() -> dict[str, Any]:
-    """What bit-exact float results depend on: CPU architecture, numpy version and SIMD kernels, OpenBLAS kernels."""
-    from numpy._core._multiarray_umath import __cpu_features__
-
-    corename = "unknown"
-    for library in sorted((Path(np.__file__).parent.parent / "numpy.libs").glob("libscipy_openblas*.so*")):
-        try:
-            function = ctypes.CDLL(str(library)).scipy_openblas_get_corename64_
-        except (OSError, AttributeError):
-            continue
-        function.restype = ctypes.c_char_p
-        corename = function().decode()
-    simd = sorted(k for k, v in __cpu_features__.items() if v and k.startswith(("AVX", "FMA", "SSE4", "ASIMD", "SVE")))
-    return {"machine": platform.machine(), "numpy": np.__version__, "simd": simd, "openblas_core": corename}
-
-
-def canonical(value: Any) -> Any:
-    """``value`` as JSON data that keeps every bit and every type (plain floats, ints, str, bool, None as they are)."""
-    kind = type(value)
-    if value is None or kind in (bool, int, str):
-        return value
-    if kind is float:
-        return repr(value)  # exact, and NaN / inf survive
-    if kind in (list, tuple):
-        return [canonical(v) for v in value] if kind is list else {"tuple": [canonical(v) for v in value]}
-    if kind is dict:
-        return {"dict": [[canonical(k), canonical(v)] for k, v in value.items()]}  # keeps the key order
-    if isinstance(value, np.ndarray):
-        return {"ndarray": str(value.dtype), "shape": list(value.shape), "values": [repr(v) for v in value.ravel().tolist()]}
-    if isinstance(value, np.generic):
-        return {"numpy": str(value.dtype), "value": repr(value.item())}
-    raise TypeError(f"no canonical form for {kind.__name__}: {value!r}")
-
-
-def line(value: Any) -> str:
-    return json.dumps(canonical(value), separators=(",", ":"))
-
-
-def digest(text: str) -> str:
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _straight(
@@ -253,33 +206,17 @@ CASES = _cases()
 @pytest.fixture(scope="module")
 def recording() -> dict[str, list[str]]:
     """Per case, the digests of its lines (the test is skipped on a machine of another platform signature)."""
-    with gzip.open(FIXTURE, "rt", encoding="utf-8") as file:
-        data = json.load(file)
-    here = platform_signature()
-    if data["signature"] != here:
-        pytest.skip(f"recorded on {data['signature']}, this machine is {here}: bit-exact results may differ")
-    return data["cases"]
+    return read_recording(FIXTURE, platform_signature())
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_steps_match_the_recording(case: str, recording: dict[str, list[str]]) -> None:
-    expected = recording[case]
-    got = [digest(text) for text in CASES[case]()]
-    for index, (new, old) in enumerate(zip(got, expected, strict=False)):
-        assert new == old, f"{case}: line {index} (0 = first reset) differs from the recording"
-    assert len(got) == len(expected), f"{case}: {len(got)} lines, recorded {len(expected)}"
+    assert_lines_match(case, CASES[case](), recording[case])
 
 
 def test_the_recording_covers_every_case(recording: dict[str, list[str]]) -> None:
     assert sorted(recording) == sorted(CASES)
 
 
-if __name__ == "__main__" and "--print" in sys.argv:
-    for text in CASES[sys.argv[sys.argv.index("--print") + 1]]():
-        print(text)
-elif __name__ == "__main__" and "--record" in sys.argv:
-    FIXTURE.parent.mkdir(parents=True, exist_ok=True)
-    cases = {name: [digest(text) for text in case()] for name, case in CASES.items()}
-    with gzip.open(FIXTURE, "wt", encoding="utf-8", compresslevel=9) as file:
-        json.dump({"signature": platform_signature(), "cases": cases}, file, separators=(",", ":"))
-    print({name: len(lines) for name, lines in cases.items()}, FIXTURE.stat().st_size, "bytes")
+if __name__ == "__main__":
+    command_line(CASES, FIXTURE, platform_signature())

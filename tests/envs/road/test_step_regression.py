@@ -3,7 +3,7 @@
 Every case runs a few hundred steps of a road env with a fixed action sequence (resets as episodes end included)
 and turns each reset's and step's output (observation, reward, flags, the info dict with its reward terms, trace
 row and episode metrics: crash type, TTCs, gaps, ...) into one canonical JSON line, exact to the bit and the type
-(:func:`~tests.envs.maritime.test_step_regression.canonical`). The recording keeps a 64-bit digest of every line;
+(:func:`~tests.step_recording.canonical`). The recording keeps a 64-bit digest of every line;
 the lines must hash alike.
 
 The recording, ``tests/fixtures/road_step_regression.json.gz``, was made with the code of commit 78a421e (before
@@ -20,10 +20,7 @@ here and in a worktree of the recorded commit and diff the two.
 
 from __future__ import annotations
 
-import gzip
 import importlib.metadata
-import json
-import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -33,7 +30,7 @@ import numpy as np
 import pytest
 
 import eadrl  # noqa: F401  (registers the ids)
-from tests.envs.maritime.test_step_regression import digest, line, platform_signature
+from tests.step_recording import assert_lines_match, command_line, line, platform_signature, read_recording
 
 FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "road_step_regression.json.gz"
 #: the training studies' road settings (hyperparams/env_configs/road_lane.yaml)
@@ -103,33 +100,17 @@ CASES = _cases()
 @pytest.fixture(scope="module")
 def recording() -> dict[str, list[str]]:
     """Per case, the digests of its lines (the test is skipped on a machine of another platform signature)."""
-    with gzip.open(FIXTURE, "rt", encoding="utf-8") as file:
-        data = json.load(file)
-    here = signature()
-    if data["signature"] != here:
-        pytest.skip(f"recorded on {data['signature']}, this machine is {here}: bit-exact results may differ")
-    return data["cases"]
+    return read_recording(FIXTURE, signature())
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_steps_match_the_recording(case: str, recording: dict[str, list[str]]) -> None:
-    expected = recording[case]
-    got = [digest(text) for text in CASES[case]()]
-    for index, (new, old) in enumerate(zip(got, expected, strict=False)):
-        assert new == old, f"{case}: line {index} (0 = first reset) differs from the recording"
-    assert len(got) == len(expected), f"{case}: {len(got)} lines, recorded {len(expected)}"
+    assert_lines_match(case, CASES[case](), recording[case])
 
 
 def test_the_recording_covers_every_case(recording: dict[str, list[str]]) -> None:
     assert sorted(recording) == sorted(CASES)
 
 
-if __name__ == "__main__" and "--print" in sys.argv:
-    for text in CASES[sys.argv[sys.argv.index("--print") + 1]]():
-        print(text)
-elif __name__ == "__main__" and "--record" in sys.argv:
-    FIXTURE.parent.mkdir(parents=True, exist_ok=True)
-    cases = {name: [digest(text) for text in case()] for name, case in CASES.items()}
-    with gzip.open(FIXTURE, "wt", encoding="utf-8", compresslevel=9) as file:
-        json.dump({"signature": signature(), "cases": cases}, file, separators=(",", ":"))
-    print({name: len(lines) for name, lines in cases.items()}, FIXTURE.stat().st_size, "bytes")
+if __name__ == "__main__":
+    command_line(CASES, FIXTURE, signature())
