@@ -294,6 +294,12 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"function_learning_classic_fraction": -0.5}, "function_learning_classic_fraction must be a finite number"),
         ({"handoff_steps": -1}, "handoff_steps must be an int of at least 0"),
         ({"actor_release_steps": -5}, "actor_release_steps must be an int of at least 0"),
+        ({"final_regression_weight": 1.0}, "final_regression_weight must be below 1"),
+        ({"final_regression_weight": -0.1}, r"final_regression_weight must be a finite number in \[0.0, 1.0\]"),
+        (
+            {"final_regression_weight": 0.3, "function_learning_update": "td3"},
+            "final_regression_weight needs function_learning_update='classic'",
+        ),
         ({"function_learning_update": "sarsa"}, "function_learning_update must be one of"),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
@@ -418,3 +424,24 @@ def test_actor_release_blends_the_actor_loss_from_the_classic_regression_to_td3(
         assert loss >= -(step - switch) / steps - 1e-6, (step, loss)
     assert max(loss for step, loss in release if step >= switch + steps - 20) < -0.8  # p near 1: the TD3 term's -1
     assert after and max(after) < -1.0
+
+
+def test_final_regression_weight_keeps_the_regression_after_the_release() -> None:
+    """Rewards +1 (Q > 0): with w = 0.5 the loss after the release is 0.5 * regression - 0.5 (>= -0.5), where
+    TD3's own loss (w = 0, the test above) is below -1."""
+    switch, release_steps, weight = 200, 200, 0.5
+    model = tiny_eadrl(
+        RiskCountEnv(),
+        max_function_learning_steps=switch,
+        actor_release_steps=release_steps,
+        final_regression_weight=weight,
+        policy_delay=1,
+    )
+    output = capture_logs(model)
+    model.learn(900, log_interval=1)
+    losses = [(row["time/total_timesteps"], row["train/actor_loss"]) for row in output.rows if "train/actor_loss" in row]
+    release = [(step, loss) for step, loss in losses if switch + 10 <= step <= switch + release_steps]
+    after = [loss for step, loss in losses if step > switch + release_steps + 10]
+    for step, loss in release:  # the blend as without the weight until it reaches 1 - w
+        assert loss >= -min((step - switch) / release_steps, 1.0 - weight) - 1e-6, (step, loss)
+    assert after and min(after) >= -(1.0 - weight) - 1e-6

@@ -122,7 +122,10 @@ class EADRL(DRL):
     continuous actions) and the actor's loss moves linearly from that regression to TD3's (normalised by the batch's
     mean |Q|, as in TD3+BC, Fujimoto & Gu 2021), so that the actor leaves the manoeuvres only as fast as the critic
     learns the actions around them; then TD3's update takes over. (With ``actor_release_steps=0`` the evaluated sea
-    policy of seed 0 fell from ~100 to ~15 within 3,000 steps of the switch, RESULTS.md.)
+    policy of seed 0 fell from ~100 to ~15 within 3,000 steps of the switch, RESULTS.md.) With
+    ``final_regression_weight`` w > 0 the release stops at a loss of w times the regression plus (1 - w) times TD3's
+    normalised loss and stays there, a permanent pull towards the critic's best manoeuvre in the manner of
+    TD3+BC's behaviour-cloning term (its alpha = 2.5 is w = 1 / 3.5 = 0.29).
 
     **Elastic switch** (our rule; the paper gives none). Stage 1 is cut into windows of ``switch_window_steps``
     steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool's number
@@ -189,6 +192,8 @@ class EADRL(DRL):
     :param handoff_steps: length of the gradual hand-off after the switch [env steps] (0: a hard switch)
     :param actor_release_steps: steps after the switch over which the actor's loss moves from the best classic
         action to TD3's [env steps] (0: TD3's at once; None: as many as stage 1 lasted)
+    :param final_regression_weight: weight in [0, 1) of the regression onto the best classic action that the
+        actor's loss keeps after the release (0: TD3's loss alone); needs ``function_learning_update="classic"``
     :param function_learning_update: stage 1's update, ``"classic"`` (targets and actor on the classic actions) or
         ``"td3"`` (TD3's)
     :param _init_setup_model: whether to build the networks at creation
@@ -233,6 +238,7 @@ class EADRL(DRL):
         classic_mix_fraction: float = 0.1,
         handoff_steps: int = 0,
         actor_release_steps: int | None = None,
+        final_regression_weight: float = 0.0,
         function_learning_update: FunctionLearningUpdate = "classic",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -284,6 +290,16 @@ class EADRL(DRL):
         check_finite("critic_loss_tolerance", critic_loss_tolerance, 0.0)
         check_finite("function_learning_classic_fraction", function_learning_classic_fraction, 0.0, 1.0)
         check_finite("classic_mix_fraction", classic_mix_fraction, 0.0, 1.0)
+        check_finite("final_regression_weight", final_regression_weight, 0.0, 1.0)
+        if final_regression_weight >= 1.0:
+            raise ValueError(
+                f"final_regression_weight must be below 1 (1 never releases the actor), got {final_regression_weight}"
+            )
+        if final_regression_weight > 0.0 and function_learning_update != "classic":
+            raise ValueError(
+                "final_regression_weight needs function_learning_update='classic' (the 'td3' update has no regression), "
+                f"got {function_learning_update!r}"
+            )
         super().__init__(
             policy=policy,
             env=env,
@@ -328,6 +344,7 @@ class EADRL(DRL):
         self.classic_mix_fraction = float(classic_mix_fraction)
         self.handoff_steps = int(handoff_steps)
         self.actor_release_steps = None if actor_release_steps is None else int(actor_release_steps)
+        self.final_regression_weight = float(final_regression_weight)
         self.function_learning_update: FunctionLearningUpdate = function_learning_update
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
@@ -599,6 +616,7 @@ class EADRL(DRL):
         release_steps = self.switch_step if self.actor_release_steps is None else self.actor_release_steps
         if stage == 2 and release_steps:
             release = (self.num_timesteps - cast(int, self.switch_step)) / release_steps
+        release = min(release, 1.0 - self.final_regression_weight)
         if self.function_learning_update == "classic" and release < 1.0:
             self._train_on_classic_actions(gradient_steps, batch_size, release)
         else:
