@@ -269,6 +269,8 @@ def _replay_ebg_suite(policy: Any, n_episodes: int, length_m: float, out: Path, 
 
 #: ``eadrl train`` options (argparse dests) that ``--resume`` may change: they do not change the training
 RESUME_FREE_OPTIONS = ("resume", "checkpoint_every", "quiet")
+#: the algorithm settings that eadrl train takes by options of their own, not by --hyperparams
+_TRAIN_OPTION_SETTINGS = ("learning_starts", "batch_size", "gradient_steps", "policy_kwargs", "noise_std", "tensorboard_log")
 
 
 def _given_options(argv: Sequence[str], names: Sequence[str]) -> set[str]:
@@ -328,7 +330,13 @@ def _train(args: argparse.Namespace) -> int:
     from eadrl import training
     from eadrl.algorithms import algorithm_class
     from eadrl.algorithms.common.model_files import save_model
-    from eadrl.evaluation.compare import build_model, load_env_config, make_training_env
+    from eadrl.evaluation.compare import (
+        build_model,
+        check_algorithm_overrides,
+        load_env_config,
+        make_training_env,
+        parse_overrides,
+    )
 
     checkpoint = None
     if args.resume is not None:
@@ -344,6 +352,11 @@ def _train(args: argparse.Namespace) -> int:
                 f"--out {args.out} already holds a run with a checkpoint ({manifest}): continue it with eadrl train "
                 f"--resume {args.out}, or train into another --out"
             )
+        overrides = parse_overrides(args.hyperparams)
+        check_algorithm_overrides(args.algorithm, overrides)
+        flagged = sorted(set(overrides) & set(_TRAIN_OPTION_SETTINGS))
+        if flagged:
+            raise ValueError(f"--hyperparams: give {flagged} by their own options (eadrl train --help)")
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     if checkpoint is not None:
@@ -367,6 +380,7 @@ def _train(args: argparse.Namespace) -> int:
                 "noise_std": args.noise_std,
                 "tensorboard_log": str(out / "tensorboard") if args.tensorboard else None,
             }
+            settings.update(overrides)
             model = build_model(args.algorithm, env, settings, args.seed, verbose=1)
             write_text_atomic(out / "command.txt", shlex.join(["eadrl", *args.argv]) + "\n")
             record = {**vars(args), "env_config": env_config}
@@ -652,6 +666,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="gradient steps per env step of all slots (default: 1; try --vessels)",
     )
     train.add_argument("--noise-std", type=_noise_std, default=0.1, help="std of the Gaussian action noise (default: 0.1)")
+    train.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="more settings of the algorithm (values read as YAML), e.g. final_regression_weight=0.29",
+    )
     train.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default: 1)")
     train.add_argument("--tensorboard", action="store_true", help="log to <out>/tensorboard")
     train.add_argument(

@@ -194,6 +194,25 @@ def test_train_writes_a_run_folder_that_replay_loads(tmp_path: Path) -> None:
     assert not (tmp_path / "replay" / "ebg_suite.json").exists()
 
 
+def test_train_takes_algorithm_settings_by_hyperparams(tmp_path: Path) -> None:
+    from eadrl.algorithms.eadrl import EADRL
+
+    run = tmp_path / "run"
+    argv = ["train", "--env", "Pendulum-v1", "--steps", "60", "--learning-starts", "50", "--net-arch", "8", "--quiet"]
+    argv += [
+        "--out",
+        str(run),
+        "--hyperparams",
+        "final_regression_weight=0.25",
+        "min_function_learning_steps=0",
+        "max_function_learning_steps=40",
+    ]
+    assert main(argv) == 0
+    model = EADRL.load(run / "model.zip")
+    assert model.final_regression_weight == 0.25 and model.switch_step == 40
+    assert json.loads((run / "args.json").read_text())["hyperparams"] == argv[-3:]
+
+
 def test_evaluate_writes_rows_aggregates_and_a_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "los"
     assert main(["evaluate", "--policy", "los", "--suite", "imazu", "--episodes", "3", "--out", str(out), "--quiet"]) == 0
@@ -283,6 +302,12 @@ def test_bad_measuring_arguments_exit_with_a_message(
          "no settings for env 'CartPole-v1'"),
         (["compare", "--algorithms", "TD3", "--env", "Pendulum-v1", "--seeds", "0", "--steps", "9", "--out", "x",
           "--hyperparams", "learning_rat=1"], "no algorithm of ['TD3'] takes ['learning_rat']"),
+        (["train", "--env", "Pendulum-v1", "--steps", "9", "--out", "x", "--hyperparams", "final_regresion_weight=0.2"],
+         "--hyperparams: EADRL takes no ['final_regresion_weight']"),
+        (["train", "--env", "Pendulum-v1", "--steps", "9", "--out", "x", "--hyperparams", "batch_size=8"],
+         "--hyperparams: give ['batch_size'] by their own options"),
+        (["train", "--env", "Pendulum-v1", "--steps", "9", "--out", "x", "--hyperparams", "final_regression_weight"],
+         "--hyperparams: expected KEY=VALUE"),
         (["report", "nowhere", "--out", "x"], "nowhere"),
     ],
 )  # fmt: skip

@@ -374,6 +374,13 @@ def _constructor_arguments(algorithm: str) -> set[str]:
     return set(inspect.signature(algorithm_class(algorithm).__init__).parameters) - {"self", "policy", "env"}
 
 
+def check_algorithm_overrides(algorithm: str, overrides: Mapping[str, Any]) -> None:
+    """:raises ValueError: keys of ``overrides`` (``--hyperparams``) that ``algorithm`` does not take"""
+    unknown = sorted(set(overrides) - _constructor_arguments(algorithm) - set(PROTOCOL_SETTINGS))
+    if unknown:
+        raise ValueError(f"--hyperparams: {algorithm} takes no {unknown}")
+
+
 def _exit_with_parent(poll_s: float = 2.0) -> None:
     """Pool initialiser: end this worker when the process that started it is gone (killed ``eadrl compare``), so
     no orphaned training keeps the CPUs busy and writes into the run folders."""
