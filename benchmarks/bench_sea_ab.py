@@ -9,7 +9,8 @@ load. Prints the median µs per step of each and the median of the per-chunk rat
     OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/bench_sea_ab.py --old /tmp/sea_old --chunks 40 --steps 200
 
 The envs are built from their classes (no ``gym.make`` wrappers). Absolute figures from a loaded machine mean
-little; the ratio is the result.
+little; the ratio is the result. ``--new-kernels numba`` builds the new tree's envs with ``kernels: numba`` (the
+compiled kernels; the first process compiles them, before the timing starts).
 """
 
 from __future__ import annotations
@@ -57,11 +58,13 @@ def traffic_scene(scenario: ModuleType, rng: np.random.Generator, n_vessels: int
     return scenario.Scenario(f"traffic_{n_vessels}", tuple(vessels), duration_s=1800.0)
 
 
-def runners(envs: ModuleType, scenario: ModuleType, steps: int, vessels: list[int]) -> dict[str, Callable[[], None]]:
-    """Per env, a function that runs ``steps`` more steps of it."""
+def runners(
+    envs: ModuleType, scenario: ModuleType, steps: int, vessels: list[int], config: dict[str, str]
+) -> dict[str, Callable[[], None]]:
+    """Per env, a function that runs ``steps`` more steps of it (built with the config overrides ``config``)."""
 
     def gym_env(cls: type) -> Callable[[], None]:
-        env = cls()
+        env = cls(config=config)
         env.reset(seed=0)
         action = np.zeros(env.action_space.shape, dtype=np.float32)
 
@@ -74,7 +77,7 @@ def runners(envs: ModuleType, scenario: ModuleType, steps: int, vessels: list[in
         return run
 
     def parallel(n: int) -> Callable[[], None]:
-        env = envs.SeaParallelEnv(config={"n_vessels": n})
+        env = envs.SeaParallelEnv(config={"n_vessels": n, **config})
         rng = np.random.default_rng(0)
         scenes = [traffic_scene(scenario, rng, n) for _ in range(4)]
         env.reset(seed=0, options={"scenario": scenes[0]})
@@ -105,9 +108,11 @@ def main() -> None:
     parser.add_argument("--chunks", type=int, default=40, help="alternations old / new per env")
     parser.add_argument("--steps", type=int, default=200, help="env steps per chunk")
     parser.add_argument("--vessels", type=int, nargs="+", default=[5, 20], help="traffic scene sizes (parallel env)")
+    parser.add_argument("--new-kernels", choices=("numpy", "numba"), help="the new tree's MaritimeConfig.kernels")
     args = parser.parse_args()
-    old = runners(*load(args.old.resolve()), args.steps, args.vessels)
-    new = runners(*load(args.new.resolve()), args.steps, args.vessels)
+    old = runners(*load(args.old.resolve()), args.steps, args.vessels, {})
+    new_config = {} if args.new_kernels is None else {"kernels": args.new_kernels}
+    new = runners(*load(args.new.resolve()), args.steps, args.vessels, new_config)
     times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in old}
     for _ in range(args.chunks):
         for name in old:
@@ -115,7 +120,10 @@ def main() -> None:
                 start = time.perf_counter()
                 run()
                 out.append((time.perf_counter() - start) / args.steps)
-    print(f"# {args.chunks} chunks of {args.steps} steps per env, old ({args.old}) and new ({args.new}) alternating")
+    print(
+        f"# {args.chunks} chunks of {args.steps} steps per env, old ({args.old}) and new ({args.new}, config "
+        f"{new_config}) alternating"
+    )
     print("| env | old µs/step (median) | new µs/step (median) | speed-up (median of per-chunk old / new) |")
     print("|---|---:|---:|---:|")
     for name, (before, after) in times.items():

@@ -13,7 +13,8 @@ time instead of the wall clock)::
 
     OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/bench_sea_batched.py --env eadrl/SeaMultiVessel-v0 --steps 50
 
-The envs are built from their classes (no ``gym.make`` wrappers).
+The envs are built from their classes (no ``gym.make`` wrappers); ``--kernels numba`` builds both with the compiled
+kernels (``MaritimeConfig.kernels``).
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ from machine import cpu_name, version
 from eadrl.envs.maritime.batched import SUPPORTED_ENVS, BatchedSeaEnv
 
 
-def single_envs(env_id: str, n: int, seed: int) -> Callable[[int], int]:
+def single_envs(env_id: str, n: int, seed: int, config: dict[str, str]) -> Callable[[int], int]:
     """A function that runs ``steps`` more steps of each of ``n`` single envs and returns the episode ends."""
-    envs = [SUPPORTED_ENVS[env_id]() for _ in range(n)]
+    envs = [SUPPORTED_ENVS[env_id](config=config) for _ in range(n)]
     for i, env in enumerate(envs):
         env.reset(seed=seed + i)
     task = envs[0].task
@@ -53,9 +54,9 @@ def single_envs(env_id: str, n: int, seed: int) -> Callable[[int], int]:
     return run
 
 
-def batched_env(env_id: str, n: int, seed: int) -> tuple[Callable[[int], int], BatchedSeaEnv]:
+def batched_env(env_id: str, n: int, seed: int, config: dict[str, str]) -> tuple[Callable[[int], int], BatchedSeaEnv]:
     """A function that runs ``steps`` more steps of a batched env of ``n`` scenes and returns the episode ends."""
-    env = BatchedSeaEnv(n, env_id, autoreset_mode=AutoresetMode.SAME_STEP)
+    env = BatchedSeaEnv(n, env_id, config, autoreset_mode=AutoresetMode.SAME_STEP)
     env.reset(seed=seed)
     actions = np.zeros((n, env.single_action_space.shape[0]), dtype=np.float32)  # type: ignore[index]
 
@@ -88,18 +89,23 @@ def main() -> None:
     parser.add_argument(
         "--clock", choices=("wall", "cpu"), default="wall", help="cpu: process CPU time (steadier on a shared machine)"
     )
+    parser.add_argument("--kernels", choices=("numpy", "numba"), default="numpy", help="MaritimeConfig.kernels of both")
     args = parser.parse_args()
+    config = {"kernels": args.kernels}
     clock = time.perf_counter if args.clock == "wall" else time.process_time
     affinity = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "unknown"
     print(f"# {cpu_name()}, {os.cpu_count()} cpus, python {platform.python_version()}, numpy {version('numpy')}")
     print(f"# OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}, cpu affinity {affinity}")
-    print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}  {args.env}, zero action, seed {args.seed}")
+    print(
+        f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}  {args.env}, zero action, seed {args.seed}, "
+        f"{args.kernels} kernels"
+    )
     print(f"# {args.chunks} chunks of {args.steps} steps per scene, single and batched alternating, {args.clock} clock")
     print("| B | single envs: scene-steps/s | batched: scene-steps/s | speed-up | batched: share of time in episode starts |")
     print("|---:|---:|---:|---:|---:|")
     for n in args.batch:
-        single = single_envs(args.env, n, args.seed)
-        batched, env = batched_env(args.env, n, args.seed)
+        single = single_envs(args.env, n, args.seed, config)
+        batched, env = batched_env(args.env, n, args.seed, config)
         rates: tuple[list[float], list[float]] = ([], [])
         batched_time, starts = 0.0, 0
         for _ in range(args.chunks):

@@ -268,6 +268,25 @@ class HeadingSpeedAutopilot:
         """
         return self._integral_gains * dt_s
 
+    def law(self, dt_s: float) -> tuple[NDArray[np.float64], ...]:
+        """The control law's parameters for a loop that runs the read-out protocol itself (the compiled kernels of
+        :mod:`eadrl.envs.maritime.compiled`).
+
+        :param dt_s: control step [s]
+        :return: (N, 4, 4) :attr:`feedback_gains`; (2, N) set-point gains of the unsaturated demands (heading kp, speed
+            kp + D_L[0,0]); (N,) quadratic resistance D_U[0,0] (times ``|u_ref| u_ref``); (4, N) lower and upper
+            limits of the signal (the magnitude limits of the demands, then the integral bands, exclusive); (2, N)
+            :meth:`integration_gains`
+        """
+        return (
+            self._feedback,
+            self._reference_gains,
+            self._quadratic_resistance,
+            self._lower,
+            self._upper,
+            self.integration_gains(dt_s),
+        )
+
     def signal_offset(
         self,
         heading_rad: NDArray[np.float64],

@@ -53,7 +53,7 @@ from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaImazuEnv, SeaMultiVesse
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.guidance import PathErrors, StackedPaths
 from eadrl.envs.maritime.imazu import imazu_scenario
-from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_of
+from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_compiled, pairwise_risk_of
 from eadrl.envs.maritime.task import (
     _N_OWN_FEATURES,
     SCRIPTED_GIVE_WAY_TURN_RAD,
@@ -135,7 +135,10 @@ class BatchedMaritimeTask:
         self.reward_weights = template.reward_weights
         self.heading_offset_rad = template.heading_offset_rad
         s, n = n_scenes, max_vessels
-        self.dynamics = StackedFleetDynamics(s, n, self.model, config.autopilot_gains(), config.integration_step_s)
+        self.dynamics = StackedFleetDynamics(
+            s, n, self.model, config.autopilot_gains(), config.integration_step_s, compiled=template.compiled
+        )
+        self._pairwise_risk = pairwise_risk_compiled if template.compiled else pairwise_risk_of
         self.paths = StackedPaths(s, n)
         self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings())
         bow, inv_ahead_starboard, inv_astern_port = domain_coefficients(
@@ -324,7 +327,7 @@ class BatchedMaritimeTask:
         position, heading = state[..., 0:2], state[..., 2]
         self.errors = self.paths.update(position)
         positions_and_velocities = np.stack((position, dynamics.velocity_ned_m_s)).view(np.complex128)[..., 0]
-        risk = pairwise_risk_of(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
+        risk = self._pairwise_risk(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
         dead = ~self.alive
         gone = dead[..., :, None] | dead[..., None, :]
         self.risk = risk._replace(

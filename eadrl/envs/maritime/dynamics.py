@@ -28,6 +28,10 @@ and integrator offsets, kept as constant rows of the buffer, plus the feedback t
 the first stage (its actuator factors are refreshed after the autopilot has moved the actuators). When all vessels
 share one model and one set of gains the matrices are shared (2-D products); otherwise each vessel has its own and the
 products are batched over the vessels, on the same component-major arrays.
+
+With ``compiled=True`` the sub-step loop runs instead as one numba kernel over the vessels
+(:func:`eadrl.envs.maritime.compiled.advance_fleets`: the same model, right-hand side ``A^T [x; p]`` summed term by
+term), which agrees with the fused products up to rounding (:mod:`eadrl.envs.maritime.compiled`).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from eadrl.envs.maritime import compiled as kernels
 from eadrl.envs.maritime.autopilot import AutopilotGains, HeadingSpeedAutopilot
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.geometry import wrap_angle_rad
@@ -396,6 +401,62 @@ class _FusedIntegrator:
             np.copyto(work, buffer.work, where=moving)
 
 
+class _CompiledIntegrator:
+    """The sub-step loop of :meth:`FleetDynamics.advance` as the compiled kernel
+    :func:`~eadrl.envs.maritime.compiled.advance_fleets`, over stacks of scenes whose vessel column j has the model,
+    the gains and the read-out of vessel j of the given ones.
+
+    :param forms: one quadratic form A (29, 13) per vessel column (:func:`_quadratic_form`)
+    :param models: one model per vessel column (the actuator rate limits)
+    :param autopilot: the autopilot of the vessel columns (its control law)
+    :param step_s: integration step [s]
+    """
+
+    _PRODUCTS = (
+        np.array([pair[0] for pair in _PRODUCTS], dtype=np.intp),
+        np.array([pair[1] for pair in _PRODUCTS], dtype=np.intp),
+        (_ABS_LEFT.start, _ABS_LEFT.stop),
+    )
+
+    def __init__(
+        self,
+        forms: Sequence[NDArray[np.float64]],
+        models: Sequence[VesselModel],
+        autopilot: HeadingSpeedAutopilot,
+        step_s: float,
+    ) -> None:
+        # The cubic feature is the last pair (delta u) times its right factor u (what the kernel computes).
+        assert _DUU == _N_PAIRS and _DU == _N_PAIRS - 1
+        entries = [np.nonzero(form) for form in forms]
+        width = max(len(rows) for rows, _ in entries)
+        n = len(forms)
+        rows, cols, values = np.zeros((n, width), dtype=np.intp), np.zeros((n, width), dtype=np.intp), np.zeros((n, width))
+        for j, (form, (r, c)) in enumerate(zip(forms, entries, strict=True)):
+            rows[j, : len(r)], cols[j, : len(c)], values[j, : len(r)] = r, c, form[r, c]
+        self.form = (rows, cols, values)
+        self.law = tuple(np.ascontiguousarray(array) for array in autopilot.law(step_s))
+        self.rate_step = np.array([[m.max_rudder_rate_rad_s, m.max_thrust_rate_n_s] for m in models]).T * step_s
+        self.step_s = step_s
+
+    def run(
+        self,
+        work: NDArray[np.float64],
+        integrators: NDArray[np.float64],
+        heading_ref: NDArray[np.float64],
+        speed_ref: NDArray[np.float64],
+        moving: NDArray[np.bool_],
+        counts: NDArray[np.intp],
+        n_steps: int,
+    ) -> None:
+        """Advance (S, 13, N) working arrays and their (S, 2, N) autopilot integrators by ``n_steps`` sub-steps, in
+        place (validated (S, N) set-points; the vessels not ``moving`` and the columns beyond ``counts`` untouched).
+        """
+        kernels.advance_fleets(
+            work, integrators, heading_ref, speed_ref, moving, counts, n_steps, self.step_s, self.form, self._PRODUCTS,
+            self.law, self.rate_step,
+        )  # fmt: skip
+
+
 class FleetDynamics:
     """All vessels of one scene: state (N, 6) in :data:`STATE_FIELDS` order, actuators, autopilot, drift, RK4.
 
@@ -410,7 +471,9 @@ class FleetDynamics:
     :param step_s: integration and control step [s]
     :param autopilot: heading-and-speed autopilot built for ``models`` (default gains when None)
     :param drift: current and leeway shared by all vessels; none when None
-    :raises ValueError: on no models, a bad step, or an autopilot built for other models
+    :param compiled: run :meth:`advance` with the compiled kernel (needs numba; module docstring) instead of numpy's
+        fused products
+    :raises ValueError: on no models, a bad step, an autopilot built for other models, or ``compiled`` without numba
     """
 
     def __init__(
@@ -419,6 +482,7 @@ class FleetDynamics:
         step_s: float = 1.0,
         autopilot: HeadingSpeedAutopilot | None = None,
         drift: Drift | None = None,
+        compiled: bool = False,
     ) -> None:
         self.models: tuple[VesselModel, ...] = tuple(models)
         self.n_vessels = n = len(self.models)
@@ -427,6 +491,9 @@ class FleetDynamics:
         if drift is not None and not isinstance(drift, Drift):
             raise ValueError(f"drift: expected a Drift or None, got {drift!r}")
         self.step_s = check_step(step_s)
+        if compiled and not kernels.AVAILABLE:
+            raise ValueError("FleetDynamics(compiled=True) needs numba (pip install 'eadrl[fast]')")
+        self.compiled = compiled
         self.drift = drift
         self.autopilot = HeadingSpeedAutopilot(self.models) if autopilot is None else autopilot
         self.autopilot.reset()
@@ -435,6 +502,7 @@ class FleetDynamics:
         self._pure: tuple[float, tuple[NDArray[np.float64], ...], bool] | None = None
         self._configure_autopilot()
         self._finite = np.empty((2, n), dtype=bool)  # scratch of the set-point checks
+        self._all_moving, self._count = np.ones((1, n), dtype=bool), np.array([n], dtype=np.intp)  # of the compiled kernel
 
         def column(values: Sequence[float]) -> NDArray[np.float64]:
             return np.array(values, dtype=np.float64)
@@ -641,7 +709,14 @@ class FleetDynamics:
             self._configure_autopilot()
         if self.drift is not None and not self.drift.is_constant:
             self._set_drift(self._time_s + 0.5 * n_steps * self.step_s)
-        self._integrator.run(self._work, heading_ref, speed_ref, n_steps, None if mask is None else mask[None, :])
+        if isinstance(self._integrator, _CompiledIntegrator):
+            moving = self._all_moving if mask is None else mask[None, :]
+            self._integrator.run(
+                self._work[None], self.autopilot.integrators[None], heading_ref[None], speed_ref[None], moving, self._count,
+                n_steps,
+            )  # fmt: skip
+        else:
+            self._integrator.run(self._work, heading_ref, speed_ref, n_steps, None if mask is None else mask[None, :])
         self._time_s += n_steps * self.step_s
         self._velocity = self._speed = None
 
@@ -654,12 +729,18 @@ class FleetDynamics:
             self._work[_DRIFT] = self.drift.velocity_ned_m_s(time_s)[:, None]
 
     def _configure_autopilot(self) -> None:
-        """Build the fused step for :attr:`autopilot` (again when another autopilot has been assigned)."""
+        """Build the fused step (or the compiled one) for :attr:`autopilot` (again when another autopilot has been
+        assigned)."""
         autopilot = self._configured_autopilot = self.autopilot
         if autopilot.n_vessels != self.n_vessels or any(
             a is not b for a, b in zip(autopilot.models, self.models, strict=True)
         ):
             raise ValueError("autopilot was built for other vessel models than this fleet's")
+        if self.compiled:
+            self._integrator: _FusedIntegrator | _CompiledIntegrator = _CompiledIntegrator(
+                [self._forms[m] for m in self.models], self.models, autopilot, self.step_s
+            )
+            return
         keys = list(zip(self.models, autopilot.gains, strict=True))
         build: dict[tuple[VesselModel, AutopilotGains], tuple[NDArray[np.float64], ...]] = {}
         for i, key in enumerate(keys):
@@ -758,23 +839,39 @@ class StackedFleetDynamics:
     Exactness: a FleetDynamics multiplies its fused-step matrices with (rows, N) buffers in one BLAS product whose
     rounding depends on N (OpenBLAS's kernels treat blocks of columns of different widths differently), so the
     scenes of one vessel count are advanced together by one ``np.matmul`` over them, one such product per scene.
+    With ``compiled=True`` every scene is advanced by one call of the compiled kernel, as a compiled FleetDynamics
+    advances it (bit for bit: the kernel works vessel by vessel).
 
     :param n_scenes: number of scenes S
     :param max_vessels: most vessels in a scene N
     :param model: the vessel model of every vessel
     :param gains: the autopilot gains of every vessel
     :param step_s: integration and control step [s]
+    :param compiled: advance with the compiled kernel (needs numba) instead of numpy's fused products
+    :raises ValueError: on no scenes or vessels, a bad step, or ``compiled`` without numba
     """
 
     def __init__(
-        self, n_scenes: int, max_vessels: int, model: VesselModel, gains: AutopilotGains, step_s: float = 1.0
+        self,
+        n_scenes: int,
+        max_vessels: int,
+        model: VesselModel,
+        gains: AutopilotGains,
+        step_s: float = 1.0,
+        compiled: bool = False,
     ) -> None:
         if n_scenes < 1 or max_vessels < 1:
             raise ValueError(f"StackedFleetDynamics: need n_scenes >= 1 and max_vessels >= 1, got {n_scenes}, {max_vessels}")
         self.n_scenes, self.max_vessels = n_scenes, max_vessels
         self.model, self.gains, self.step_s = model, gains, check_step(step_s)
-        template = FleetDynamics([model], self.step_s, autopilot=HeadingSpeedAutopilot([model], [gains]))
-        self._matrices = template._integrator.matrices  # shared: the model's, with the autopilot read-out
+        template = FleetDynamics([model], self.step_s, autopilot=HeadingSpeedAutopilot([model], [gains]), compiled=compiled)
+        self._compiled: _CompiledIntegrator | None = None
+        if isinstance(template._integrator, _CompiledIntegrator):
+            autopilot = HeadingSpeedAutopilot([model] * max_vessels, [gains] * max_vessels)
+            form = template._forms[model]
+            self._compiled = _CompiledIntegrator([form] * max_vessels, [model] * max_vessels, autopilot, self.step_s)
+        else:
+            self._matrices = template._integrator.matrices  # shared: the model's, with the autopilot read-out
         #: vessels per scene
         self.counts = np.zeros(n_scenes, dtype=np.intp)
         self._work = np.zeros((n_scenes, _N_WORK, max_vessels))
@@ -782,6 +879,7 @@ class StackedFleetDynamics:
         _sync_trig(self._work[:, 2:3], self._work[:, _TRIG])
         self._integrators = np.zeros((n_scenes, 2, max_vessels))
         self._groups: list[tuple[int, NDArray[np.intp]]] = []  # (vessel count, its scenes)
+        self._vessels = np.zeros((n_scenes, max_vessels), dtype=bool)  # the columns that hold a vessel
         self._stacks: dict[int, tuple[int, _FusedIntegrator]] = {}  # per vessel count: (scenes, integrator)
         self._state_view = FleetDynamics._read_only(self._work[:, :_N_STATE].swapaxes(1, 2))
         self._thrust_view = FleetDynamics._read_only(self._work[:, _THRUST])
@@ -857,6 +955,7 @@ class StackedFleetDynamics:
         if self.counts[scene] != n:
             self.counts[scene] = n
             self._groups = [(int(c), np.flatnonzero(self.counts == c)) for c in np.unique(self.counts) if c > 0]
+            self._vessels = np.arange(self.max_vessels) < self.counts[:, None]
         self._velocity = self._speed = None
 
     def advance(self, heading_ref_rad: ArrayLike, speed_ref_m_s: ArrayLike, duration_s: float, moving: ArrayLike) -> None:
@@ -879,6 +978,14 @@ class StackedFleetDynamics:
                 f"{speed_ref.shape} and {mask.dtype} {mask.shape}"
             )
         n_steps = _step_count(duration_s, self.step_s)
+        if self._compiled is not None:
+            vessels = self._vessels
+            headings, speeds = heading_ref[vessels], speed_ref[vessels]
+            if not (np.isfinite(headings).all() and np.isfinite(speeds).all() and speeds.min(initial=0.0) >= 0.0):
+                raise ValueError(f"advance: set-points must be finite (speeds >= 0), got {headings!r} and {speeds!r}")
+            self._compiled.run(self._work, self._integrators, heading_ref, speed_ref, mask, self.counts, n_steps)
+            self._velocity = self._speed = None
+            return
         for count, scenes in self._groups:
             headings, speeds = heading_ref[scenes, :count], speed_ref[scenes, :count]
             if not (np.isfinite(headings).all() and np.isfinite(speeds).all() and speeds.min() >= 0.0):

@@ -65,13 +65,20 @@ from eadrl.envs.maritime.colregs import (
     Role,
     classify_encounters_of,
 )
+from eadrl.envs.maritime.compiled import KERNELS, use_compiled
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics
 from eadrl.envs.maritime.generator import ENCOUNTER_KINDS, EncounterGenerator, GeneratorConfig
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.guidance import PathErrors, WaypointPaths
 from eadrl.envs.maritime.imazu import IMAZU_CASE_IDS, imazu_scenario
-from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_of, vessel_arrays
+from eadrl.envs.maritime.risk import (
+    PairwiseRisk,
+    domain_coefficients,
+    pairwise_risk_compiled,
+    pairwise_risk_of,
+    vessel_arrays,
+)
 from eadrl.envs.maritime.scenario import Scenario
 from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
 
@@ -195,6 +202,11 @@ class MaritimeConfig(EnvConfig):
         "settings of the COLREGs monitor over its defaults (ColregsMonitor keyword arguments, e.g. "
         "early_action_tcpa_s; 'thresholds': a mapping of ColregsThresholds fields)",
     )
+    kernels: str = setting(
+        "numpy",
+        "how the vessel dynamics are stepped: 'numpy' (fused matrix products, the recorded reference) or 'numba' "
+        "(compiled kernels, the fast extra; agree with numpy up to rounding; numpy with a warning without numba)",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -204,6 +216,8 @@ class MaritimeConfig(EnvConfig):
             raise ValueError(
                 f"MaritimeConfig.heading_action_map: expected 'cubic' or 'linear', got {self.heading_action_map!r}"
             )
+        if self.kernels not in KERNELS:
+            raise ValueError(f"MaritimeConfig.kernels: expected one of {KERNELS}, got {self.kernels!r}")
         self.generator_config()  # validates the generator settings
         ColregsMonitor(2, **self.colregs_settings())  # validates the monitor settings
         self.autopilot_gains()
@@ -310,6 +324,9 @@ class MaritimeTask(NavigationTask):
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()
+        #: whether the dynamics and the pairwise risk run the compiled kernels (``config.kernels``, numba installed)
+        self.compiled = use_compiled(cfg.kernels)
+        self._pairwise_risk = pairwise_risk_compiled if self.compiled else pairwise_risk_of
         self.fixed_scenario = scenario
         self._cases = scenario_cases(cfg.scenario)
         self._n_controlled = self._count_controlled()
@@ -522,6 +539,7 @@ class MaritimeTask(NavigationTask):
             cfg.integration_step_s,
             autopilot=HeadingSpeedAutopilot(models, [default_gains(m, gains) for m in models]),
             drift=self._drift,
+            compiled=self.compiled,
         )
         self.dynamics.reset(state)
         self.land = scenario.land
@@ -628,7 +646,7 @@ class MaritimeTask(NavigationTask):
         self.errors: PathErrors = self.paths.update(position)
         # The validated entry points (pairwise_risk, classify_encounters) check what the task builds right.
         positions_and_velocities = vessel_arrays(position, dyn.velocity_ned_m_s)
-        risk = pairwise_risk_of(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
+        risk = self._pairwise_risk(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
         everyone = self.alive.all()
         if not everyone:
             dead = ~self.alive

@@ -1,0 +1,178 @@
+"""The compiled (numba) kernels of the sea step against the numpy path (issue 13).
+
+The kernels (:mod:`eadrl.envs.maritime.compiled`) compute the same model as the numpy path, but add up the terms in
+another order (term by term instead of BLAS matrix products), so they agree up to rounding, not bit for bit. The
+tolerance here, ``rtol = atol = 1e-9`` on whole trajectories (hundreds of decision steps, episode ends and resets
+included; observations, rewards, flags, reward terms, trace rows and episode metrics), is about a million times the
+rounding of one step and far below anything physical (1e-9 m, 1e-9 rad), and the discrete outcomes (terminations,
+reasons, waypoint switches, encounter roles) must be the same. The actions stay within [-0.4, 0.4]: with uniform
+actions over the whole box (heading set-points up to 60 deg off the LOS course, a new one every 5 s, the rudder and
+the thrust mostly saturated) the closed loop amplifies the rounding differences (seen here: 2e-12 relative in the
+thrust after 49 steps, 1 mm of cross-track error after 119). A batched env on the compiled kernels gives the
+trajectories of single envs on them bit for bit, as on numpy.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+from eadrl.envs.maritime import compiled
+from eadrl.envs.maritime.autopilot import HeadingSpeedAutopilot
+from eadrl.envs.maritime.drift import Drift
+from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
+from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
+from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_compiled, pairwise_risk_of, vessel_arrays
+from eadrl.envs.maritime.task import MaritimeConfig
+from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
+from tests.envs.maritime.test_batched import ADVERSE_WITH_CURRENT, _compare_rollouts, _fleet, bits
+
+TOLERANCE = {"rtol": 1e-9, "atol": 1e-9}
+needs_numba = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
+
+
+def close(a: Any, b: Any, where: str) -> None:
+    """Equal structure and strings, floats within :data:`TOLERANCE` (inf and NaN where the other has them)."""
+    if isinstance(a, dict):
+        assert list(a) == list(b), where
+        for key in a:
+            close(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b), where
+        for k, (x, y) in enumerate(zip(a, b, strict=True)):
+            close(x, y, f"{where}[{k}]")
+    elif isinstance(a, float | np.ndarray | np.floating):
+        np.testing.assert_allclose(a, b, **TOLERANCE, err_msg=where)
+    else:
+        assert a == b, where
+
+
+@needs_numba
+def test_compiled_fleet_follows_the_numpy_fleet() -> None:
+    rng = np.random.default_rng(3)
+    models = [SUPPLY_VESSEL.scaled(length, length / 5.5) for length in rng.uniform(40.0, 120.0, 5)]
+    drift = Drift(current_knots=1.5, current_direction_deg=70.0, wind_knots=15.0, wind_from_deg=200.0)
+    fleets = [
+        FleetDynamics(models, 1.0, autopilot=HeadingSpeedAutopilot(models), drift=drift, compiled=flag)
+        for flag in (False, True)
+    ]
+    state = np.zeros((5, 6))
+    state[:, :2], state[:, 2], state[:, 3] = rng.uniform(-3000, 3000, (5, 2)), rng.uniform(-3, 3, 5), rng.uniform(3, 8, 5)
+    for fleet in fleets:
+        fleet.reset(state)
+    for _ in range(150):
+        heading, speed, active = rng.uniform(-3, 3, 5), rng.uniform(0, 9, 5), rng.random(5) > 0.2
+        for fleet in fleets:
+            fleet.advance(heading, speed, 5.0, active=active)
+    numpy_fleet, compiled_fleet = fleets
+    for name in ("state", "thrust_n", "rudder_rad", "velocity_ned_m_s"):
+        np.testing.assert_allclose(getattr(compiled_fleet, name), getattr(numpy_fleet, name), **TOLERANCE, err_msg=name)
+    np.testing.assert_allclose(compiled_fleet.autopilot.integrators, numpy_fleet.autopilot.integrators, **TOLERANCE)
+
+
+@needs_numba
+def test_compiled_stack_advances_each_scene_exactly_as_its_own_compiled_fleet() -> None:
+    rng = np.random.default_rng(4)
+    counts = [3, 5, 2, 5, 4]
+    fleets = []
+    for n in counts:
+        fleet = _fleet(n, rng)
+        compiled_fleet = FleetDynamics([SUPPLY_VESSEL] * n, 1.0, autopilot=fleet.autopilot, compiled=True)
+        compiled_fleet.reset(fleet.state)
+        fleets.append(compiled_fleet)
+    stack = StackedFleetDynamics(len(counts), 5, SUPPLY_VESSEL, fleets[0].autopilot.gains[0], compiled=True)
+    for scene, fleet in enumerate(fleets):
+        stack.load(scene, fleet)
+    for _ in range(30):
+        heading, speed = rng.uniform(-3, 3, (5, 5)), rng.uniform(0, 8, (5, 5))
+        moving = rng.random((5, 5)) > 0.15
+        stack.advance(heading, speed, 5.0, moving)
+        for scene, fleet in enumerate(fleets):
+            n = fleet.n_vessels
+            fleet.advance(heading[scene, :n], speed[scene, :n], 5.0, active=moving[scene, :n])
+    for scene, fleet in enumerate(fleets):
+        n = fleet.n_vessels
+        for stacked, own in (
+            (stack.state, fleet.state),
+            (stack.thrust_n, fleet.thrust_n),
+            (stack.rudder_rad, fleet.rudder_rad),
+        ):
+            assert np.array_equal(bits(stacked[scene, :n]), bits(own))
+    with pytest.raises(ValueError, match="finite"):
+        stack.advance(np.full((5, 5), np.nan), np.ones((5, 5)), 5.0, np.ones((5, 5), dtype=bool))
+
+
+@needs_numba
+@pytest.mark.parametrize("n_scenes", [None, 3])
+def test_compiled_pairwise_risk_matches_numpy(n_scenes: int | None) -> None:
+    rng = np.random.default_rng(5)
+    n = 6
+    shape = (n,) if n_scenes is None else (n_scenes, n)
+    position, velocity = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-6, 6, (*shape, 2))
+    velocity[..., 2, :] = velocity[..., 1, :]  # a pair without relative motion
+    position[..., 4, :] = position[..., 3, :] + 10.0  # a pair inside each other's domain
+    heading = rng.uniform(-3, 3, shape)
+    length = rng.uniform(50, 120, n)
+    if n_scenes is None:
+        operands = vessel_arrays(position, velocity)
+        domain = domain_coefficients(length, length / 5)
+    else:
+        operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
+        bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
+        domain = (bow, ahead_starboard[:, None], astern_port[:, None])
+    reference = pairwise_risk_of(operands, heading, domain)
+    fast = pairwise_risk_compiled(operands, heading, domain)
+    for name, expected, got in zip(reference._fields, reference, fast, strict=True):
+        assert got.shape == expected.shape and got.dtype == expected.dtype, name
+        np.testing.assert_allclose(got, expected, **TOLERANCE, err_msg=name)
+    assert fast.in_domain.any() and (fast.collision_risk == 1.0).any()
+    with pytest.raises(ValueError, match="risk_distance_m"):
+        pairwise_risk_compiled(operands, heading, domain, risk_distance_m=0.0)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("env_class", "config", "steps"),
+    [(SeaMultiVesselEnv, {}, 700), (SeaEncounterEnv, ADVERSE_WITH_CURRENT, 700)],
+    ids=["multi-vessel", "encounter-adverse-current"],
+)
+def test_compiled_env_trajectories_match_numpy(env_class: type, config: dict[str, Any], steps: int) -> None:
+    envs = [env_class(config={**config, "kernels": kernels}) for kernels in ("numpy", "numba")]
+    assert [env.task.compiled for env in envs] == [False, True]
+    for a, b in zip(*(env.reset(seed=7) for env in envs), strict=True):
+        close(a, b, "reset")
+    rng = np.random.default_rng(8)
+    ends = 0
+    for step in range(steps):
+        action = rng.uniform(-0.4, 0.4, envs[0].action_space.shape).astype(np.float32)
+        reference, fast = (env.step(action) for env in envs)
+        close(reference, fast, f"step {step}")
+        if reference[2] or reference[3]:
+            ends += 1
+            for a, b in zip(*(env.reset() for env in envs), strict=True):
+                close(a, b, f"reset after step {step}")
+    assert ends >= 2  # episode ends, their metrics and the resets were compared
+
+
+@needs_numba
+def test_batched_env_on_compiled_kernels_gives_exactly_the_single_envs_trajectories() -> None:
+    assert _compare_rollouts("eadrl/SeaMultiVessel-v0", {"kernels": "numba"}, 3, 230, AutoresetMode.SAME_STEP) >= 2
+
+
+def test_kernel_choice_is_checked_and_falls_back_to_numpy_without_numba(monkeypatch: pytest.MonkeyPatch) -> None:
+    with pytest.raises(ValueError, match="kernels"):
+        MaritimeConfig(kernels="fortran")
+    with pytest.raises(ValueError, match="kernels"):
+        compiled.use_compiled("fortran")
+    assert not compiled.use_compiled("numpy")
+    monkeypatch.setattr(compiled, "AVAILABLE", False)
+    with pytest.warns(UserWarning, match="numba is not installed"):
+        env = SeaEncounterEnv(config={"kernels": "numba"})
+    assert not env.task.compiled
+    with pytest.raises(ValueError, match="needs numba"):
+        FleetDynamics([SUPPLY_VESSEL], compiled=True)
+    with pytest.raises(RuntimeError, match="need numba"):
+        compiled.warm_up()
