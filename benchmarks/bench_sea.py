@@ -7,9 +7,10 @@ Measures, on one core (``taskset`` or ``OMP_NUM_THREADS=1`` recommended), with a
 * scaling of the cost per step with the number of vessels (2 ... 50) in the parallel env, on random traffic
   scenes (:func:`traffic_scene`).
 
-Episodes are reset as they end; the reset time is included. Usage::
+Episodes are reset as they end; the reset time is included. ``--kernels numba`` runs every env on the compiled
+kernels (``MaritimeConfig.kernels``; compiled, or loaded from numba's cache, before the timing). Usage::
 
-    python benchmarks/bench_sea.py --steps 20000 --seed 0
+    python benchmarks/bench_sea.py --steps 20000 --seed 0 [--kernels numba]
 """
 
 from __future__ import annotations
@@ -23,13 +24,14 @@ import gymnasium as gym
 import numpy as np
 
 import eadrl  # noqa: F401  (registers the env ids)
+from eadrl.envs.maritime.compiled import KERNELS, warm_up
 from eadrl.envs.maritime.envs import SeaParallelEnv
 from eadrl.envs.maritime.scenario import Scenario, VesselSpec
 
 
-def time_gym_env(env_id: str, steps: int, seed: int) -> tuple[float, float]:
+def time_gym_env(env_id: str, steps: int, seed: int, kernels: str = "numpy") -> tuple[float, float]:
     """Return (env steps per second, simulated seconds per wall second) for ``steps`` steps."""
-    env = gym.make(env_id)
+    env = gym.make(env_id, config={"kernels": kernels})
     env.reset(seed=seed)
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     interval = env.unwrapped.config.decision_interval_s
@@ -60,9 +62,9 @@ def traffic_scene(rng: np.random.Generator, n_vessels: int) -> Scenario:
     return Scenario(f"traffic_{n_vessels}", tuple(vessels), duration_s=1800.0)
 
 
-def time_parallel_env(n_vessels: int, steps: int, seed: int) -> tuple[float, float]:
+def time_parallel_env(n_vessels: int, steps: int, seed: int, kernels: str = "numpy") -> tuple[float, float]:
     """Return (scene steps per second, simulated seconds per wall second) in traffic scenes of ``n_vessels``."""
-    env = SeaParallelEnv(config={"n_vessels": n_vessels})
+    env = SeaParallelEnv(config={"n_vessels": n_vessels, "kernels": kernels})
     rng = np.random.default_rng(seed)
     scenes = [traffic_scene(rng, n_vessels) for _ in range(4)]
     env.reset(seed=seed, options={"scenario": scenes[0]})
@@ -123,24 +125,27 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--vessels", type=int, nargs="+", default=[2, 5, 10, 20, 50], help="scene sizes for the scaling run")
     parser.add_argument("--breakdown", action="store_true", help="only time the parts of a five-vessel step")
+    parser.add_argument("--kernels", choices=KERNELS, default="numpy", help="MaritimeConfig.kernels of every env")
     args = parser.parse_args()
     if args.breakdown:
         breakdown(args.seed)
         return
     machine = f"{platform.machine()} {platform.processor() or ''}".strip()
     print(f"# machine: {machine}, {os.cpu_count()} cpus, python {platform.python_version()}")
-    print(f"# date: {time.strftime('%Y-%m-%d')}  seed {args.seed}  steps {args.steps}")
+    print(f"# date: {time.strftime('%Y-%m-%d')}  seed {args.seed}  steps {args.steps}  kernels {args.kernels}")
+    if args.kernels == "numba":
+        print(f"# numba kernels ready in {warm_up():.1f} s (not timed below)")
     print("| env | vessels | env steps/s | simulated s per wall s |")
     print("|---|---|---|---|")
     for env_id, n in (("eadrl/SeaEncounter-v0", "1 controlled + targets"), ("eadrl/SeaMultiVessel-v0", "5 controlled")):
-        rate, sim = time_gym_env(env_id, args.steps, args.seed)
+        rate, sim = time_gym_env(env_id, args.steps, args.seed, args.kernels)
         print(f"| `{env_id}` | {n} | {rate:,.0f} | {sim:,.0f} |")
     print()
     print("| traffic scene vessels | scene steps/s | µs per step | µs per step per vessel | simulated s per wall s |")
     print("|---|---|---|---|---|")
     for n in args.vessels:
         steps = max(args.steps * 5 // max(n, 5), 500)
-        rate, sim = time_parallel_env(n, steps, args.seed)
+        rate, sim = time_parallel_env(n, steps, args.seed, args.kernels)
         print(f"| {n} | {rate:,.0f} | {1e6 / rate:,.0f} | {1e6 / rate / n:,.1f} | {sim:,.0f} |")
 
 

@@ -10,7 +10,8 @@ load. Prints the median µs per step of each and the median of the per-chunk rat
 
 The envs are built from their classes (no ``gym.make`` wrappers). Absolute figures from a loaded machine mean
 little; the ratio is the result. ``--new-kernels numba`` builds the new tree's envs with ``kernels: numba`` (the
-compiled kernels; the first process compiles them, before the timing starts).
+compiled kernels; the first process compiles them, before the timing starts), ``--old-kernels numba`` the old
+tree's (a tree that has the setting).
 """
 
 from __future__ import annotations
@@ -109,8 +110,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200, help="env steps per chunk")
     parser.add_argument("--vessels", type=int, nargs="+", default=[5, 20], help="traffic scene sizes (parallel env)")
     parser.add_argument("--new-kernels", choices=("numpy", "numba"), help="the new tree's MaritimeConfig.kernels")
+    parser.add_argument("--old-kernels", choices=("numpy", "numba"), help="the old tree's MaritimeConfig.kernels")
     args = parser.parse_args()
-    old = runners(*load(args.old.resolve()), args.steps, args.vessels, {})
+    old_config = {} if args.old_kernels is None else {"kernels": args.old_kernels}
+    old = runners(*load(args.old.resolve()), args.steps, args.vessels, old_config)
     new_config = {} if args.new_kernels is None else {"kernels": args.new_kernels}
     new = runners(*load(args.new.resolve()), args.steps, args.vessels, new_config)
     times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in old}
@@ -121,8 +124,8 @@ def main() -> None:
                 run()
                 out.append((time.perf_counter() - start) / args.steps)
     print(
-        f"# {args.chunks} chunks of {args.steps} steps per env, old ({args.old}) and new ({args.new}, config "
-        f"{new_config}) alternating"
+        f"# {args.chunks} chunks of {args.steps} steps per env, old ({args.old}, config {old_config}) and new "
+        f"({args.new}, config {new_config}) alternating"
     )
     print("| env | old µs/step (median) | new µs/step (median) | speed-up (median of per-chunk old / new) |")
     print("|---|---:|---:|---:|")

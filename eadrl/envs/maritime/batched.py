@@ -47,7 +47,8 @@ from eadrl.envs.common.env import EpisodeBook, JointNavigationEnv, NavigationEnv
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, ObservationLayout
 from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import TRUNCATION_REASONS
-from eadrl.envs.maritime.colregs import ROLE_TABLE, Encounter, Role, StackedColregsMonitor, classify_encounters_of
+from eadrl.envs.maritime.colregs import ROLE_FLAGS, ROLE_TABLE, Encounter, Role, StackedColregsMonitor
+from eadrl.envs.maritime.compiled import observe as observe_compiled
 from eadrl.envs.maritime.dynamics import StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaImazuEnv, SeaMultiVesselEnv
 from eadrl.envs.maritime.geometry import wrap_angle_rad
@@ -139,6 +140,7 @@ class BatchedMaritimeTask:
             s, n, self.model, config.autopilot_gains(), config.integration_step_s, compiled=template.compiled
         )
         self._pairwise_risk = pairwise_risk_compiled if template.compiled else pairwise_risk_of
+        self._classify, self._compiled = template._classify, template.compiled
         self.paths = StackedPaths(s, n)
         self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings())
         bow, inv_ahead_starboard, inv_astern_port = domain_coefficients(
@@ -179,6 +181,7 @@ class BatchedMaritimeTask:
         self._agent_rows = np.arange(a)
         self._absent_target = template._absent_target
         self._land_distance_m = float(config.observation_range_m)  # no land: the range cap
+        self._land_distances_m = np.full((s, n), self._land_distance_m)  # of every vessel (the compiled observation)
         self.errors = PathErrors._make(
             [np.zeros((s, n), dtype=np.int64), *(np.zeros((s, n)) for _ in range(6)), np.zeros((s, n), dtype=bool)]
         )
@@ -335,7 +338,7 @@ class BatchedMaritimeTask:
             collision_risk=np.where(gone, 0.0, risk.collision_risk),
             in_domain=risk.in_domain & ~gone,
         )
-        self.encounters = classify_encounters_of(positions_and_velocities, heading, self.risk)
+        self.encounters = self._classify(positions_and_velocities, heading, self.risk)
         self.encounters[gone] = _NONE
 
     def _collided(self) -> NDArray[np.bool_]:
@@ -432,6 +435,22 @@ class BatchedMaritimeTask:
         dynamics, errors, risk = self.dynamics, self.errors, self.risk
         s, a, n = self.n_scenes, self.n_agents, self.max_vessels
         state = dynamics.state
+        if self._compiled:
+            out = np.empty((s, a, len(self.layout)))
+            own_fields = (
+                state, dynamics.speed_m_s, dynamics.rudder_rad, errors.cross_track_m, errors.path_angle_rad,
+                errors.los_heading_rad, errors.distance_to_goal_m, self._land_distances_m,
+                self._ctrl_cruise_m_s, self.last_action,
+            )  # fmt: skip
+            risk_fields = (
+                risk.distance_m, risk.relative_bearing_rad, risk.dcpa_m, risk.tcpa_s, risk.domain_radius_m,
+                risk.collision_risk,
+            )  # fmt: skip
+            observe_compiled(
+                own_fields, risk_fields, self.colregs.latched, self._agent_rows, ROLE_FLAGS, self._absent_target,
+                _N_OWN_FEATURES, out,
+            )  # fmt: skip
+            return out
         own_state = state[:, :a]
         heading = own_state[..., 2]
         own = np.empty((s, a, _N_OWN_FEATURES))

@@ -79,6 +79,8 @@ _NONE = int(Encounter.NONE)
 _GIVES_WAY = np.array([ROLE_OF[e] == Role.GIVE_WAY for e in Encounter])
 _STANDS_ON = np.array([ROLE_OF[e] == Role.STAND_ON for e in Encounter])
 _STARBOARD_DUTY = np.array([e in (Encounter.HEAD_ON, Encounter.CROSSING_GIVE_WAY) for e in Encounter])
+#: whether each Encounter value gives the own ship a give-way and a stand-on role (for the compiled kernels)
+ROLE_FLAGS: tuple[NDArray[np.bool_], NDArray[np.bool_]] = (_GIVES_WAY, _STANDS_ON)
 _IS_CROSSING_STAND_ON = np.array([e == Encounter.CROSSING_STAND_ON for e in Encounter])
 _IS_OVERTAKING_PAIR = np.array([e in (Encounter.OVERTAKING, Encounter.OVERTAKEN) for e in Encounter])
 # The stand-on situation of the target in a give-way situation of the own ship (HEAD_ON is its own mirror and is
@@ -277,6 +279,48 @@ def classify_encounters_of(
     encounter *= gate
     encounter += _STAND_ON_MIRROR[encounter.swapaxes(-1, -2)]
     return encounter
+
+
+def classify_encounters_compiled(
+    positions_and_velocities: NDArray[np.complex128],
+    heading_rad: NDArray[np.float64],
+    risk: PairwiseRisk,
+    thresholds: ColregsThresholds = ColregsThresholds(),
+) -> NDArray[np.int64]:
+    """:func:`classify_encounters_of` computed pair by pair by the compiled kernel (needs numba): the same encounters
+    up to rounding at the sector boundaries (:mod:`eadrl.envs.maritime.compiled`).
+
+    :param positions_and_velocities: (2, ..., N) complex from :func:`~eadrl.envs.maritime.risk.vessel_arrays`
+    :param heading_rad: (..., N) float headings [rad]
+    :param risk: the scenes' pairwise risk, (..., N, N) fields
+    :param thresholds: sector limits and gate
+    :return: (..., N, N) int array of :class:`Encounter` values
+    """
+    from eadrl.envs.maritime.compiled import classify_encounters as kernel
+
+    max_tcpa, max_dcpa, close_range = thresholds._operands[:3]
+    tcpa = risk.tcpa_s
+    gate = (tcpa > _ZERO) & (((tcpa <= max_tcpa) & (risk.dcpa_m <= max_dcpa)) | (risk.distance_m <= close_range))
+    shape = heading_rad.shape
+    n = shape[-1]
+    out = np.empty((*shape, n), dtype=np.int64)
+    kernel(
+        positions_and_velocities.reshape(2, -1, n),
+        heading_rad.reshape(-1, n),
+        gate.reshape(-1, n, n),
+        _kernel_constants(thresholds),
+        _STAND_ON_MIRROR,
+        out.reshape(-1, n, n),
+    )
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _kernel_constants(thresholds: ColregsThresholds) -> NDArray[np.float64]:
+    """course_min_speed_m_s and the cosines of :attr:`ColregsThresholds._operands` for the compiled kernel."""
+    constants = np.array([float(value) for value in thresholds._operands[3:]])
+    constants.flags.writeable = False
+    return constants
 
 
 # Per-pair flags of a latched encounter, and the per-vessel counters reported by ColregsMonitor.summary

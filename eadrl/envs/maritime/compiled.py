@@ -1,4 +1,5 @@
-"""Optional compiled (numba) kernels of the sea simulator's step: the fleet dynamics' sub-step loop.
+"""Optional compiled (numba) kernels of the sea simulator's step: the fleet dynamics' sub-step loop, the pairwise
+risk, the COLREGs encounter classification and the observation.
 
 The numpy path (:class:`~eadrl.envs.maritime.dynamics.FleetDynamics`' fused matrix products) is the reference and the
 default; these kernels compute the same model in plain loops, one vessel at a time, and are switched on by
@@ -185,7 +186,9 @@ def warm_up() -> float:
     """
     if not AVAILABLE:
         raise RuntimeError("the compiled kernels need numba (pip install 'eadrl[fast]')")
+    from eadrl.envs.maritime.colregs import classify_encounters_compiled
     from eadrl.envs.maritime.dynamics import FleetDynamics
+    from eadrl.envs.maritime.envs import SeaEncounterEnv
     from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_compiled, vessel_arrays
     from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
 
@@ -195,7 +198,9 @@ def warm_up() -> float:
     fleet.advance(np.array([0.1, 0.0]), np.array([5.0, 5.0]), 1.0)
     length = np.full(2, SUPPLY_VESSEL.length_m)
     operands = vessel_arrays(fleet.state[:, :2], fleet.velocity_ned_m_s)
-    pairwise_risk_compiled(operands, fleet.state[:, 2], domain_coefficients(length, np.full(2, SUPPLY_VESSEL.beam_m)))
+    risk = pairwise_risk_compiled(operands, fleet.state[:, 2], domain_coefficients(length, np.full(2, SUPPLY_VESSEL.beam_m)))
+    classify_encounters_compiled(operands, fleet.state[:, 2], risk)
+    SeaEncounterEnv(config={"kernels": "numba"}).reset(seed=0)  # the observation
     return time.perf_counter() - start
 
 
@@ -272,3 +277,148 @@ def pairwise_risk(
                 bearing[s, i, j] = math.atan2(now_across + 0.0, now_along + 0.0)
                 in_domain[s, i, j] = over_now <= 1.0
                 risk[s, i, j] = math.exp(min(exponent, 0.0))
+
+
+@_jit
+def classify_encounters(
+    positions_and_velocities: NDArray[np.complex128],
+    heading_rad: NDArray[np.float64],
+    gate: NDArray[np.bool_],
+    constants: NDArray[np.float64],
+    mirror: NDArray[np.int64],
+    out: NDArray[np.int64],
+) -> None:
+    """:func:`eadrl.envs.maritime.colregs.classify_encounters_of` for S scenes, pair by pair, into ``out``.
+
+    :param positions_and_velocities: (2, S, N) complex positions and velocities (north + i east) [m, m/s]
+    :param heading_rad: (S, N) headings [rad] (the course of a ship slower than the minimum speed)
+    :param gate: (S, N, N) pairs that may have an encounter (closing, near CPA or close range)
+    :param constants: the thresholds' course_min_speed_m_s, cos of the head-on and abaft-the-beam bearings and
+        -cos of the head-on course difference (:attr:`ColregsThresholds._operands`)
+    :param mirror: the stand-on Encounter value of each give-way value (0 elsewhere)
+    :param out: (S, N, N) receives the Encounter values
+    """
+    min_speed, cos_head_on_bearing, cos_abaft_beam, neg_cos_reciprocal = constants
+    n_scenes, n = heading_rad.shape
+    course = np.empty(n, dtype=np.complex128)
+    nearly_ahead = np.empty((n, n), dtype=np.bool_)
+    abaft = np.empty((n, n), dtype=np.bool_)
+    starboard = np.empty((n, n), dtype=np.bool_)
+    port = np.empty((n, n), dtype=np.bool_)
+    cos_ct = np.empty((n, n))
+    sin_ct = np.empty((n, n))
+    give_way = np.empty((n, n), dtype=np.int64)
+    for s in range(n_scenes):
+        if not gate[s].any():
+            out[s] = 0
+            continue
+        for i in range(n):
+            w = positions_and_velocities[1, s, i]
+            speed = abs(w)
+            if speed > min_speed:
+                course[i] = w / speed
+            else:
+                course[i] = complex(math.cos(heading_rad[s, i]), math.sin(heading_rad[s, i]))
+        for i in range(n):
+            conj_i = course[i].conjugate()
+            for j in range(n):
+                # Target j in the course frame of i: real = d cos(beta), imag = d sin(beta).
+                rel = (positions_and_velocities[0, s, j] - positions_and_velocities[0, s, i]) * conj_i
+                distance = abs(rel)
+                nearly_ahead[i, j] = rel.real >= distance * cos_head_on_bearing
+                abaft[i, j] = behind = rel.real < distance * cos_abaft_beam
+                starboard[i, j] = not behind and rel.imag > 0.0
+                port[i, j] = not behind and rel.imag < 0.0
+                difference = course[j] * conj_i
+                cos_ct[i, j], sin_ct[i, j] = difference.real, difference.imag
+        # The give-way situations of i (head-on 1, crossing give-way 2, overtaking 4), gated.
+        for i in range(n):
+            for j in range(n):
+                head_on = cos_ct[i, j] <= neg_cos_reciprocal and (nearly_ahead[i, j] or nearly_ahead[j, i])
+                overtaking = abaft[j, i] and not abaft[i, j] and not head_on
+                overtaken = abaft[i, j] and not abaft[j, i] and not head_on  # overtaking of j (head-on is mutual)
+                by_side = (starboard[i, j] and not starboard[j, i]) or (port[j, i] and not port[i, j])
+                tie = starboard[i, j] == starboard[j, i] and port[i, j] == port[j, i]
+                crossing = not (head_on or overtaking or overtaken) and (by_side or (tie and sin_ct[i, j] < sin_ct[j, i]))
+                value = 1 if head_on else (2 if crossing else (4 if overtaking else 0))
+                give_way[i, j] = value if gate[s, i, j] else 0
+        for i in range(n):
+            for j in range(n):
+                out[s, i, j] = give_way[i, j] + mirror[give_way[j, i]]
+
+
+@_jit
+def observe(
+    own_fields: tuple[NDArray[np.float64], ...],
+    risk_fields: tuple[NDArray[np.float64], ...],
+    latched: NDArray[np.int64],
+    agents: NDArray[np.intp],
+    roles: tuple[NDArray[np.bool_], NDArray[np.bool_]],
+    absent: NDArray[np.float64],
+    n_own: int,
+    out: NDArray[np.float64],
+) -> None:
+    """The raw observations of :meth:`eadrl.envs.maritime.task.MaritimeTask.observe` for S scenes, into ``out``: the
+    own-ship features, then per agent the other vessels still in the scene by decreasing collision risk (ties by
+    distance, then index), the slots beyond them ``absent``.
+
+    :param own_fields: the (S, N, 6) vessel states, (S, N) speeds over ground, rudder angles, cross-track errors, path
+        angles, LOS headings, distances to goal and land distances, the agents' (S, A) cruise speeds and (S, A, 2)
+        last actions [m, rad, m/s, rad/s; m/s, rad, m, rad, rad, m, m; m/s; 1]
+    :param risk_fields: the (S, N, N) distance, relative bearing, DCPA, TCPA, domain radius and collision risk
+        (:class:`~eadrl.envs.maritime.risk.PairwiseRisk`; vessels gone at an infinite distance) [m, rad, m, s, m, 1]
+    :param latched: (S, N, N) the COLREGs monitor's latched Encounter values
+    :param agents: (A,) the agents' vessel indices
+    :param roles: whether each Encounter value gives the own ship a give-way and a stand-on role
+    :param absent: (F,) the features of an empty slot
+    :param n_own: the own-ship features at the head of an observation (12, in the order above)
+    :param out: (S, A, n_own + K F) receives the observations (own features, then the K slots'
+        :data:`~eadrl.envs.maritime.task.TARGET_FEATURES`)
+    """
+    state, speed, rudder, cross_track, path_angle, los_heading, goal_distance, land_distance, cruise, action = own_fields
+    distance, bearing, dcpa, tcpa, radius, risk = risk_fields
+    gives_way, stands_on = roles
+    n_scenes, n = speed.shape
+    n_features = absent.shape[0]
+    n_slots = (out.shape[2] - n_own) // n_features
+    key = np.empty(n)
+    taken = np.empty(n, dtype=np.bool_)
+    two_pi = 2.0 * math.pi
+    for s in range(n_scenes):
+        for a in range(agents.shape[0]):
+            i = agents[a]
+            row = out[s, a]
+            heading = state[s, i, 2]
+            row[0], row[1], row[2] = state[s, i, 3], state[s, i, 4], math.degrees(state[s, i, 5])
+            row[3], row[4] = speed[s, i] - cruise[s, a], cross_track[s, i]
+            row[5] = (heading - path_angle[s, i] + math.pi) % two_pi - math.pi
+            row[6] = (los_heading[s, i] - heading + math.pi) % two_pi - math.pi
+            row[7], row[8], row[9] = goal_distance[s, i], land_distance[s, i], math.degrees(rudder[s, i])
+            row[10], row[11] = action[s, a, 0], action[s, a, 1]
+            for j in range(n):
+                key[j] = -1.0 if j == i or distance[s, i, j] == math.inf else risk[s, i, j]
+                taken[j] = False
+            for k in range(n_slots):
+                slot = row[n_own + k * n_features : n_own + (k + 1) * n_features]
+                best = -1
+                for j in range(n):
+                    if taken[j]:
+                        continue
+                    if best < 0 or key[j] > key[best] or (key[j] == key[best] and distance[s, i, j] < distance[s, i, best]):
+                        best = j
+                if best < 0 or key[best] < 0.0:
+                    slot[:] = absent
+                    continue
+                taken[best] = True
+                j = best
+                encounter = latched[s, i, j]
+                slot[0] = 1.0
+                slot[1] = distance[s, i, j] - radius[s, i, j]
+                slot[2] = bearing[s, i, j]
+                slot[3] = (state[s, j, 2] - heading + math.pi) % two_pi - math.pi
+                slot[4] = speed[s, j]
+                slot[5] = dcpa[s, i, j]
+                slot[6] = tcpa[s, i, j]
+                slot[7] = risk[s, i, j]
+                slot[8] = 1.0 if gives_way[encounter] else 0.0
+                slot[9] = 1.0 if stands_on[encounter] else 0.0

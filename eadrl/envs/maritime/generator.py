@@ -12,6 +12,7 @@ ego's point of view at the start (redrawn otherwise), so the kind is what a set-
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -202,8 +203,9 @@ class _Track:
     manoeuvres: tuple[Manoeuvre, ...] = ()
     label: str = ""
 
-    @property
+    @functools.cached_property
     def velocity_m_s(self) -> NDArray[np.float64]:
+        """North/east velocity [m/s] (course and speed never change once drawn)."""
         return self.speed_m_s * heading_vector(self.course_rad)
 
     def position_m(self, time_s: float) -> NDArray[np.float64]:
@@ -238,9 +240,17 @@ class EncounterGenerator:
     """
 
     def __init__(self, config: GeneratorConfig | None = None) -> None:
-        self.config = GeneratorConfig() if config is None else config
-        if not isinstance(self.config, GeneratorConfig):
-            raise ValueError(f"config: expected a GeneratorConfig or None, got {type(self.config).__name__}")
+        self.config = cfg = GeneratorConfig() if config is None else config
+        if not isinstance(cfg, GeneratorConfig):
+            raise ValueError(f"config: expected a GeneratorConfig or None, got {type(cfg).__name__}")
+        #: (intersection angle range [deg], speed ratio range) of every pair kind but the slow vessel
+        self._ranges = {
+            "head_on": (cfg.head_on_intersection_deg, cfg.head_on_speed_ratio_range),
+            "crossing_starboard": (cfg.crossing_starboard_intersection_deg, cfg.crossing_speed_ratio_range),
+            "crossing_port": (cfg.crossing_port_intersection_deg, cfg.crossing_speed_ratio_range),
+            "overtaking": (cfg.overtaking_intersection_deg, cfg.overtaking_speed_ratio_range),
+            "overtaken": (cfg.overtaking_intersection_deg, cfg.overtaken_speed_ratio_range),
+        }
 
     @staticmethod
     def valid_kinds() -> tuple[str, ...]:
@@ -323,7 +333,7 @@ class EncounterGenerator:
         for number in range(1, count):
             adverse = number == 1 and kind in ADVERSE_KINDS
             for _ in range(cfg.max_attempts):
-                pair_kind = first if number == 1 and first is not None else str(rng.choice(_PAIR_KINDS))
+                pair_kind = first if number == 1 and first is not None else _choice(rng, _PAIR_KINDS)
                 try:
                     time_s, target = self._draw_target(rng, ego, pair_kind, kind if adverse else None)
                     self._check_compatible(target, ego, targets)
@@ -374,17 +384,10 @@ class EncounterGenerator:
     def _place_target(self, rng: np.random.Generator, ego: _Track, pair_kind: str, time_s: float, sudden: bool) -> _Track:
         """Trace a target back from where it is at the conflict time ``time_s``; reject unclassifiable draws."""
         cfg = self.config
-        ranges = {
-            "head_on": (cfg.head_on_intersection_deg, cfg.head_on_speed_ratio_range),
-            "crossing_starboard": (cfg.crossing_starboard_intersection_deg, cfg.crossing_speed_ratio_range),
-            "crossing_port": (cfg.crossing_port_intersection_deg, cfg.crossing_speed_ratio_range),
-            "overtaking": (cfg.overtaking_intersection_deg, cfg.overtaking_speed_ratio_range),
-            "overtaken": (cfg.overtaking_intersection_deg, cfg.overtaken_speed_ratio_range),
-        }
         if pair_kind == "slow_on_path":
             intersection_deg, speed = 0.0, _uniform(rng, cfg.slow_vessel_speed_range_m_s)
         else:
-            angle_range, ratio_range = ranges[pair_kind]
+            angle_range, ratio_range = self._ranges[pair_kind]
             intersection_deg = _uniform(rng, angle_range)
             speed = ego.speed_m_s * _uniform(rng, ratio_range)
         miss_range = cfg.sudden_initial_dcpa_range_m if sudden else cfg.dcpa_offset_range_m
@@ -394,14 +397,10 @@ class EncounterGenerator:
         relative = velocity - ego.velocity_m_s
         normal = np.array([-relative[1], relative[0]]) / float(np.hypot(*relative))
         at_conflict = ego.position_m(time_s) + miss_m * normal
-        target = _Track(name="", start_m=at_conflict - velocity * time_s, course_rad=course, speed_m_s=speed)
-        target.label = (
-            f"{pair_kind}, C_T={intersection_deg % 360.0:.1f} deg, {speed:.2f} m/s, "
-            f"nominal CPA {abs(miss_m):.0f} m at t={time_s:.0f} s"
-        )
+        start_m = at_conflict - velocity * time_s
         if not sudden:
             own = (ego.start_m, ego.course_rad, ego.speed_m_s)
-            other = (target.start_m, target.course_rad, target.speed_m_s)
+            other = (start_m, course, speed)
             if pair_kind == "overtaken":
                 matches = _set_a_matches("overtaking", other, own, cfg.classification_margin_deg)
             else:
@@ -409,6 +408,12 @@ class EncounterGenerator:
                 matches = _set_a_matches(set_a_kind, own, other, cfg.classification_margin_deg)
             if not matches:
                 raise _Rejected
+        target = _Track(name="", start_m=start_m, course_rad=course, speed_m_s=speed)
+        target.velocity_m_s = velocity  # what the property gives (speed times the heading vector)
+        target.label = (
+            f"{pair_kind}, C_T={intersection_deg % 360.0:.1f} deg, {speed:.2f} m/s, "
+            f"nominal CPA {abs(miss_m):.0f} m at t={time_s:.0f} s"
+        )
         return target
 
     def _sudden_turn(self, rng: np.random.Generator, ego: _Track, target: _Track, conflict_time_s: float) -> Manoeuvre:
@@ -457,4 +462,12 @@ class EncounterGenerator:
 
 
 def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
-    return float(rng.uniform(bounds[0], bounds[1]))
+    """``rng.uniform(*bounds)`` (the same draw and value: low + (high - low) * a standard uniform) without its
+    argument handling."""
+    low = bounds[0]
+    return low + (bounds[1] - low) * rng.random()
+
+
+def _choice(rng: np.random.Generator, options: tuple[str, ...]) -> str:
+    """``str(rng.choice(options))`` (the same draw: a bounded integer) without building an array of the options."""
+    return options[int(rng.integers(0, len(options), dtype=np.int64))]

@@ -40,4 +40,6 @@ def heading_vector(heading_rad: ArrayLike) -> NDArray[np.float64]:
     :return: (..., 2) unit vectors
     """
     heading = np.asarray(heading_rad, dtype=np.float64)
+    if not heading.ndim:  # one heading: the same values without np.stack's overhead
+        return np.array((np.cos(heading), np.sin(heading)))
     return np.stack((np.cos(heading), np.sin(heading)), axis=-1)

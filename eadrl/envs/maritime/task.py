@@ -58,14 +58,17 @@ from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.maritime.autopilot import SUPPLY_VESSEL_GAINS, AutopilotGains, HeadingSpeedAutopilot, default_gains
 from eadrl.envs.maritime.colregs import (
+    ROLE_FLAGS,
     ROLE_TABLE,
     ColregsMonitor,
     ColregsThresholds,
     Encounter,
     Role,
+    classify_encounters_compiled,
     classify_encounters_of,
 )
 from eadrl.envs.maritime.compiled import KERNELS, use_compiled
+from eadrl.envs.maritime.compiled import observe as observe_compiled
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics
 from eadrl.envs.maritime.generator import ENCOUNTER_KINDS, EncounterGenerator, GeneratorConfig
@@ -327,6 +330,7 @@ class MaritimeTask(NavigationTask):
         #: whether the dynamics and the pairwise risk run the compiled kernels (``config.kernels``, numba installed)
         self.compiled = use_compiled(cfg.kernels)
         self._pairwise_risk = pairwise_risk_compiled if self.compiled else pairwise_risk_of
+        self._classify = classify_encounters_compiled if self.compiled else classify_encounters_of
         self.fixed_scenario = scenario
         self._cases = scenario_cases(cfg.scenario)
         self._n_controlled = self._count_controlled()
@@ -657,7 +661,7 @@ class MaritimeTask(NavigationTask):
                 in_domain=risk.in_domain & ~gone,
             )
         self.risk: PairwiseRisk = risk
-        self.encounters = classify_encounters_of(positions_and_velocities, heading, risk)
+        self.encounters = self._classify(positions_and_velocities, heading, risk)
         if not everyone:
             self.encounters[gone] = int(Encounter.NONE)
         if self.land is not None:
@@ -857,6 +861,28 @@ class MaritimeTask(NavigationTask):
         dyn = self.dynamics
         ctrl = self.controlled
         n_agents, n = len(ctrl), self.n_vessels
+        if self.compiled:
+            errors, risk = self.errors, self.risk
+            out = np.empty((1, n_agents, len(self.layout)))
+            own_fields = (
+                dyn.state, dyn.speed_m_s, dyn.rudder_rad, errors.cross_track_m, errors.path_angle_rad,
+                errors.los_heading_rad, errors.distance_to_goal_m, self.land_distance_m,
+            )  # fmt: skip
+            risk_fields = (
+                risk.distance_m, risk.relative_bearing_rad, risk.dcpa_m, risk.tcpa_s, risk.domain_radius_m,
+                risk.collision_risk,
+            )  # fmt: skip
+            observe_compiled(
+                (*(field[None] for field in own_fields), self._ctrl_cruise_m_s[None], self.last_action[None]),
+                tuple(field[None] for field in risk_fields),
+                self.colregs.latched[None],
+                ctrl,
+                ROLE_FLAGS,
+                self._absent_target,
+                _N_OWN_FEATURES,
+                out,
+            )
+            return out[0]
         state = dyn.state[ctrl]
         heading = state[:, 2]
         errors = self.errors

@@ -22,6 +22,7 @@ from gymnasium.vector import AutoresetMode
 
 from eadrl.envs.maritime import compiled
 from eadrl.envs.maritime.autopilot import HeadingSpeedAutopilot
+from eadrl.envs.maritime.colregs import classify_encounters_compiled, classify_encounters_of
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
@@ -131,6 +132,57 @@ def test_compiled_pairwise_risk_matches_numpy(n_scenes: int | None) -> None:
     assert fast.in_domain.any() and (fast.collision_risk == 1.0).any()
     with pytest.raises(ValueError, match="risk_distance_m"):
         pairwise_risk_compiled(operands, heading, domain, risk_distance_m=0.0)
+
+
+@needs_numba
+@pytest.mark.parametrize("n_scenes", [None, 4])
+def test_compiled_encounter_classification_matches_numpy(n_scenes: int | None) -> None:
+    rng = np.random.default_rng(6)
+    n = 7
+    shape = (n,) if n_scenes is None else (n_scenes, n)
+    length = np.full(n, 70.0)
+    bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
+    domain = (bow, ahead_starboard, astern_port) if n_scenes is None else (bow, ahead_starboard[:, None], astern_port[:, None])
+    found: set[int] = set()
+    for _ in range(40):
+        position, velocity = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-6, 6, (*shape, 2))
+        velocity[..., 0, :] = 0.1  # nearly stopped: the heading stands in for the course
+        heading = rng.uniform(-3, 3, shape)
+        if n_scenes is None:
+            operands = vessel_arrays(position, velocity)
+        else:
+            operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
+        risk = pairwise_risk_of(operands, heading, domain)
+        expected = classify_encounters_of(operands, heading, risk)
+        got = classify_encounters_compiled(operands, heading, risk)
+        assert got.shape == expected.shape and got.dtype == expected.dtype
+        assert np.array_equal(got, expected)
+        found.update(np.unique(expected).tolist())
+    assert found == set(range(6))  # every kind of encounter (and none)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("env_class", "config"), [(SeaMultiVesselEnv, {}), (SeaEncounterEnv, ADVERSE_WITH_CURRENT)], ids=["multi", "encounter"]
+)
+def test_compiled_observation_matches_numpy(env_class: type, config: dict[str, Any]) -> None:
+    env = env_class(config=config)
+    task = env.task
+    env.reset(seed=11)
+    rng = np.random.default_rng(12)
+    departed = 0
+    for _ in range(400):
+        _, _, terminated, truncated, _ = env.step(rng.uniform(-0.4, 0.4, env.action_space.shape).astype(np.float32))
+        expected = task.observe()
+        task.compiled = True
+        try:
+            close(task.observe(), expected, "observation")
+        finally:
+            task.compiled = False
+        departed += int(not task.alive.all())
+        if terminated or truncated:
+            env.reset()
+    assert departed  # observations with vessels gone (absent slots) were compared
 
 
 @needs_numba
