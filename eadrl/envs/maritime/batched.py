@@ -49,6 +49,7 @@ from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import TRUNCATION_REASONS
 from eadrl.envs.maritime.colregs import ROLE_FLAGS, ROLE_TABLE, Encounter, Role, StackedColregsMonitor
 from eadrl.envs.maritime.compiled import observe as observe_compiled
+from eadrl.envs.maritime.compiled import step_terms
 from eadrl.envs.maritime.dynamics import StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaImazuEnv, SeaMultiVesselEnv
 from eadrl.envs.maritime.geometry import wrap_angle_rad
@@ -59,6 +60,7 @@ from eadrl.envs.maritime.task import (
     _N_OWN_FEATURES,
     SCRIPTED_GIVE_WAY_TURN_RAD,
     SLOT,
+    STEP_TERM_COLUMNS,
     TARGET_FEATURES,
     TERM,
     MaritimeConfig,
@@ -141,8 +143,8 @@ class BatchedMaritimeTask:
         )
         self._pairwise_risk = pairwise_risk_compiled if template.compiled else pairwise_risk_of
         self._classify, self._compiled = template._classify, template.compiled
-        self.paths = StackedPaths(s, n)
-        self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings())
+        self.paths = StackedPaths(s, n, compiled=template.compiled)
+        self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings(), compiled=template.compiled)
         bow, inv_ahead_starboard, inv_astern_port = domain_coefficients(
             np.full(n, self.model.length_m), np.full(n, self.model.beam_m)
         )
@@ -363,17 +365,20 @@ class BatchedMaritimeTask:
         risk, errors = self.risk, self.errors
         interval = cfg.decision_interval_s
         collided = self._collided()
-        goal_dist = errors.distance_to_goal_m[:, :a]
         abs_cross = np.abs(errors.cross_track_m[:, :a])
         past_goal = errors.past_final_waypoint[:, :a]
-        closing = (risk.tcpa_s[:, :a] > 0.0) & (risk.dcpa_m[:, :a] < risk.domain_radius_m[:, :a])
-        closing &= self._exists[:, None, :]
-        giving_way = self.colregs.has_give_way_duty[:, :a, 0]
-        departing = abs_cross > np.maximum(self._abs_cross_track_m, self._off_path_limit_m)
-        departing &= ~giving_way & ~closing.any(axis=-1)
-        self._departing_s = np.where(departing, self._departing_s + interval, 0.0)
-        off_path = self._departing_s >= cfg.off_path_grace_s
-        self._abs_cross_track_m = abs_cross
+        terms = np.zeros((self.n_scenes, a, len(self.reward_term_names)))
+        if self._compiled:
+            off_path = self._step_terms_compiled(active, colregs_penalty, terms)
+        else:
+            closing = (risk.tcpa_s[:, :a] > 0.0) & (risk.dcpa_m[:, :a] < risk.domain_radius_m[:, :a])
+            closing &= self._exists[:, None, :]
+            giving_way = self.colregs.has_give_way_duty[:, :a, 0]
+            departing = abs_cross > np.maximum(self._abs_cross_track_m, self._off_path_limit_m)
+            departing &= ~giving_way & ~closing.any(axis=-1)
+            self._departing_s = np.where(departing, self._departing_s + interval, 0.0)
+            off_path = self._departing_s >= cfg.off_path_grace_s
+            self._abs_cross_track_m = abs_cross
         timeout = self.time_s >= self.budget_s - 1e-9
         inside_gate = abs_cross <= self._arrival_gate_m
         # The first reason that applies, in MaritimeTask._end_episodes' order (no land: no grounding).
@@ -394,10 +399,26 @@ class BatchedMaritimeTask:
         self.alive &= ~collided
         self.alive[:, :a] &= ~ended
         self._codes = codes
-        terms = np.zeros((self.n_scenes, a, len(self.reward_term_names)))
         terms[..., TERM["arrival"]] = codes == _ARRIVED
         terms[..., TERM["collision"]] = -((codes == _COLLISION) | (codes == _GROUNDING)).astype(np.float64)
         terms[..., TERM["navigation_failure"]] = -((codes == _MISSED) | (codes == _OFF_PATH)).astype(np.float64)
+        if not self._compiled:
+            self._step_terms(active, colregs_penalty, terms, abs_cross, closing)
+        terms[~active] = 0.0
+        self._terms = terms
+
+    def _step_terms(
+        self,
+        active: NDArray[np.bool_],
+        colregs_penalty: NDArray[np.float64],
+        terms: NDArray[np.float64],
+        abs_cross: NDArray[np.float64],
+        closing: NDArray[np.bool_],
+    ) -> None:
+        """The continuous reward terms of the step into ``terms``, and the episode metrics
+        (:meth:`MaritimeTask._step_terms`)."""
+        a, risk = self.n_agents, self.risk
+        goal_dist = self.errors.distance_to_goal_m[:, :a]
         progress = (self._goal_dist_prev - goal_dist) / self._planned_step_m
         self._goal_dist_prev = goal_dist
         speed = self.dynamics.speed_m_s[:, :a]
@@ -409,8 +430,6 @@ class BatchedMaritimeTask:
         terms[..., TERM["colregs"]] = -colregs_penalty[:, :a]
         change = self.last_action - self.prev_action
         terms[..., TERM["control_smoothness"]] = -(change * change).sum(axis=-1) / 8.0
-        terms[~active] = 0.0
-        self._terms = terms
         nearest = risk.distance_m[:, :a].min(axis=-1, initial=np.inf)
         position = self.dynamics.state[:, :a, 0:2].copy()
         moved = position - self._last_position_m
@@ -419,6 +438,35 @@ class BatchedMaritimeTask:
         self.min_distance_m = np.where(active, np.minimum(self.min_distance_m, nearest), self.min_distance_m)
         self.sum_abs_cross_track_m += np.where(active, abs_cross, 0.0)
         self.path_length_m += np.where(active, travelled, 0.0)
+
+    def _step_terms_compiled(
+        self, active: NDArray[np.bool_], colregs_penalty: NDArray[np.float64], terms: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """The departure test, the continuous terms and the episode metrics by the compiled kernel
+        (:meth:`MaritimeTask._step_terms_compiled`, the agents' state in place).
+
+        :return: (S, n_agents) agents off their path
+        """
+        dynamics, errors, risk = self.dynamics, self.errors, self.risk
+        off_path = np.empty(active.shape, dtype=bool)
+        agent_state = (
+            self._abs_cross_track_m, self._departing_s, self._goal_dist_prev, self.min_distance_m,
+            self.sum_abs_cross_track_m, self.path_length_m, self._last_position_m,
+        )  # fmt: skip
+        step_terms(
+            self._agent_rows,
+            (dynamics.state, dynamics.speed_m_s, errors.cross_track_m, errors.distance_to_goal_m, colregs_penalty),
+            (risk.distance_m, risk.dcpa_m, risk.tcpa_s, risk.domain_radius_m, risk.collision_risk),
+            (self._exists, errors.past_final_waypoint, self.colregs.has_give_way_duty[..., 0], active),
+            agent_state,
+            (self._off_path_limit_m, self._planned_step_m, self._ctrl_length_m, self._ctrl_cruise_m_s),
+            (self.last_action, self.prev_action),
+            (self.config.decision_interval_s, self.config.off_path_grace_s),
+            STEP_TERM_COLUMNS,
+            terms,
+            off_path,
+        )
+        return off_path
 
     # ------------------------------------------------------------------ outputs
     def outcome_codes(self) -> NDArray[np.int64]:

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from eadrl.envs.maritime.compiled import monitor_step, require_numba
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.risk import PairwiseRisk, _vessel_arrays
 
@@ -83,6 +84,8 @@ _STARBOARD_DUTY = np.array([e in (Encounter.HEAD_ON, Encounter.CROSSING_GIVE_WAY
 ROLE_FLAGS: tuple[NDArray[np.bool_], NDArray[np.bool_]] = (_GIVES_WAY, _STANDS_ON)
 _IS_CROSSING_STAND_ON = np.array([e == Encounter.CROSSING_STAND_ON for e in Encounter])
 _IS_OVERTAKING_PAIR = np.array([e in (Encounter.OVERTAKING, Encounter.OVERTAKEN) for e in Encounter])
+# The monitor's tables for the compiled kernel (compiled.monitor_step).
+_MONITOR_TABLES = np.stack([_GIVES_WAY, _STANDS_ON, _STARBOARD_DUTY, _IS_CROSSING_STAND_ON, _IS_OVERTAKING_PAIR])
 # The stand-on situation of the target in a give-way situation of the own ship (HEAD_ON is its own mirror and is
 # already in both views), indexed by the give-way value (see classify_encounters).
 _STAND_ON_MIRROR = np.zeros(max(Encounter) + 1, dtype=np.int64)
@@ -414,6 +417,8 @@ class ColregsMonitor:
         reference speed (0.2, project choice)
     :param release_distance_m: an encounter is dropped beyond this range [m] (37040 = 20 NM, TUD_RL's sight)
     :param late_action_penalty: step penalty while give-way action is late, in [0, 1] (0.5, project choice)
+    :param compiled: run the update in the compiled kernel (:func:`eadrl.envs.maritime.compiled.monitor_step`, needs
+        numba; the same flags and penalties, the episode's TCPA and duration sums up to rounding)
     :ivar latched: (N, N) int, the :class:`Encounter` latched for own ship i and target j (NONE if none);
         read-only for callers
     """
@@ -435,6 +440,7 @@ class ColregsMonitor:
         stand_on_speed_tolerance_fraction: float = 0.2,
         release_distance_m: float = 37040.0,
         late_action_penalty: float = 0.5,
+        compiled: bool = False,
     ) -> None:
         if isinstance(n_vessels, bool) or not isinstance(n_vessels, int | np.integer) or n_vessels < 1:
             raise ValueError(f"ColregsMonitor: n_vessels must be an int >= 1, got {n_vessels!r}")
@@ -481,6 +487,17 @@ class ColregsMonitor:
         self.release_distance_m = float(release_distance_m)
         self._abaft_beam_rad = math.radians(thresholds.overtaking_bearing_deg)
         self.late_action_penalty = float(late_action_penalty)
+        if compiled:
+            require_numba("ColregsMonitor(compiled=True)")
+        self.compiled = bool(compiled)
+        self._kernel_settings = np.array(
+            [
+                self.release_distance_m, self._abaft_beam_rad, self.reaction_time_s, self.early_action_tcpa_s,
+                self.give_way_failed_tcpa_s, self.min_course_change_rad, self.min_speed_reduction_fraction,
+                self.port_turn_tolerance_rad, self.stand_on_course_tolerance_rad, self.stand_on_speed_tolerance_fraction,
+                self.late_action_penalty, thresholds.max_dcpa_m,
+            ]
+        )  # fmt: skip
         vessels = (*self._scene_shape, self.n_vessels)
         self.reset(np.zeros(vessels), np.zeros(vessels))
 
@@ -507,10 +524,14 @@ class ColregsMonitor:
         self._nominal_cpa_time_s = np.zeros(pairs)
         self._action_tcpa_s = np.zeros(pairs)
         self._refresh_roles()
-        self._flags = {name: np.zeros(pairs, dtype=bool) for name in _FLAG_NAMES}
-        self._finished = {name: np.zeros(vessels) for name in _COUNT_NAMES}
+        # One array each (the compiled kernel's operands), named by views.
+        self._flag_stack = np.zeros((len(_FLAG_NAMES), *pairs), dtype=bool)
+        self._flags = dict(zip(_FLAG_NAMES, self._flag_stack, strict=True))
+        self._finished_stack = np.zeros((len(_COUNT_NAMES), *vessels))
+        self._finished = dict(zip(_COUNT_NAMES, self._finished_stack, strict=True))
         self._finished_action_tcpa_sum_s = np.zeros(vessels)
         self._finished_duration_sum_s = np.zeros(vessels)
+        self._kernel_state: tuple[Any, ...] | None = None  # the compiled kernel's views of the arrays above
 
     def _check_vectors(self, **vectors: ArrayLike) -> list[NDArray[np.float64]]:
         """The named per-vessel arguments as float arrays, each checked to have shape (N,) (per scene)."""
@@ -577,6 +598,8 @@ class ColregsMonitor:
         planned: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """The step of :meth:`update_of` once the time has been checked (per scene with a leading scene axis)."""
+        if self.compiled:
+            return self._advance_compiled(enc, risk, heading, speed, time_s, planned)
         tcpa = risk.tcpa_s
         latched = self.latched
 
@@ -608,6 +631,68 @@ class ColregsMonitor:
         if not any_latched:
             return np.zeros(heading.shape)
         return self._score(risk, deviation, returning, speed, time_s).max(axis=-1)
+
+    def _advance_compiled(
+        self,
+        enc: NDArray[np.int64],
+        risk: PairwiseRisk,
+        heading: NDArray[np.float64],
+        speed: NDArray[np.float64],
+        time_s: float | NDArray[np.float64],
+        planned: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """:meth:`_advance` by the compiled kernel, the scenes (none or a leading axis) as (S, ...) views."""
+        n = self.n_vessels
+        first = self._prev_planned_course_rad is None
+        if first:
+            self._prev_planned_course_rad = np.zeros(heading.shape)
+        if self._kernel_state is None:
+            self._kernel_state = self._kernel_views()
+        latched, pair_state, flags, vessel_state, finished = self._kernel_state
+        vessels, pairs = (-1, n), (-1, n, n)
+        penalty = np.empty(heading.shape)
+        risk_fields = (risk.distance_m, risk.relative_bearing_rad, risk.dcpa_m, risk.tcpa_s, risk.domain_radius_m)
+        changed = monitor_step(
+            latched,
+            pair_state,
+            flags,
+            vessel_state,
+            finished,
+            enc.reshape(pairs),
+            tuple(field.reshape(pairs) for field in risk_fields),
+            (heading.reshape(vessels), speed.reshape(vessels), planned.reshape(vessels)),
+            time_s.reshape(-1) if isinstance(time_s, np.ndarray) else np.full(1, time_s),
+            first,
+            self._kernel_settings,
+            _MONITOR_TABLES,
+            penalty.reshape(vessels),
+        )
+        self._prev_time_s = time_s
+        if changed:
+            self._refresh_roles()
+        return penalty
+
+    def _kernel_views(self) -> tuple[Any, ...]:
+        """The state arrays as the compiled kernel's (S, ...) views: latched, the per-pair times and speeds, the flags,
+        the per-vessel state and the finished counters (valid until the next :meth:`reset`)."""
+        n = self.n_vessels
+        vessels, pairs = (-1, n), (-1, n, n)
+        assert self._prev_planned_course_rad is not None  # allocated before the first compiled update
+        pair_state = (
+            self._ref_speed_m_s, self._early_deadline_tcpa_s, self._failed_deadline_tcpa_s, self._start_time_s,
+            self._nominal_cpa_time_s, self._action_tcpa_s,
+        )  # fmt: skip
+        vessel_state = (
+            self._prev_heading_rad, self._prev_speed_m_s, self._prev_planned_course_rad, self._finished_action_tcpa_sum_s,
+            self._finished_duration_sum_s,
+        )  # fmt: skip
+        return (
+            self.latched.reshape(pairs),
+            tuple(array.reshape(pairs) for array in pair_state),
+            self._flag_stack.reshape(len(_FLAG_NAMES), *pairs),
+            tuple(array.reshape(vessels) for array in vessel_state),
+            self._finished_stack.reshape(len(_COUNT_NAMES), *vessels),
+        )
 
     @property
     def gives_way(self) -> NDArray[np.bool_]:

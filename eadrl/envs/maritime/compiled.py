@@ -42,6 +42,12 @@ def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
     return numba.njit(cache=True)(function) if AVAILABLE else function
 
 
+def require_numba(owner: str) -> None:
+    """:raises ValueError: ``owner`` (e.g. ``"FleetDynamics(compiled=True)"``) asked for the kernels without numba"""
+    if not AVAILABLE:
+        raise ValueError(f"{owner} needs numba (pip install 'eadrl[fast]')")
+
+
 def use_compiled(kernels: str) -> bool:
     """Whether a ``kernels`` choice runs the compiled kernels (``"numba"`` with numba installed).
 
@@ -200,7 +206,9 @@ def warm_up() -> float:
     operands = vessel_arrays(fleet.state[:, :2], fleet.velocity_ned_m_s)
     risk = pairwise_risk_compiled(operands, fleet.state[:, 2], domain_coefficients(length, np.full(2, SUPPLY_VESSEL.beam_m)))
     classify_encounters_compiled(operands, fleet.state[:, 2], risk)
-    SeaEncounterEnv(config={"kernels": "numba"}).reset(seed=0)  # the observation
+    env = SeaEncounterEnv(config={"kernels": "numba"})
+    env.reset(seed=0)  # the guidance, the monitor and the observation
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))  # the reward terms
     return time.perf_counter() - start
 
 
@@ -422,3 +430,346 @@ def observe(
                 slot[7] = risk[s, i, j]
                 slot[8] = 1.0 if gives_way[encounter] else 0.0
                 slot[9] = 1.0 if stands_on[encounter] else 0.0
+
+
+@_jit
+def monitor_step(
+    latched: NDArray[np.int64],
+    pair_state: tuple[NDArray[np.float64], ...],
+    flags: NDArray[np.bool_],
+    vessel_state: tuple[NDArray[np.float64], ...],
+    finished: NDArray[np.float64],
+    encounters: NDArray[np.int64],
+    risk_fields: tuple[NDArray[np.float64], ...],
+    motion: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    time_s: NDArray[np.float64],
+    first: bool,
+    settings: NDArray[np.float64],
+    tables: NDArray[np.bool_],
+    penalty: NDArray[np.float64],
+) -> bool:
+    """One :meth:`eadrl.envs.maritime.colregs.ColregsMonitor.update_of` of S scenes, pair by pair, in place: release
+    the finished encounters (into the episode counters), latch the new ones, then score the latched pairs.
+
+    :param latched: (S, N, N) latched Encounter values
+    :param pair_state: the (S, N, N) reference speeds [m/s], early and failed deadlines [s] (encounter-clock TCPA),
+        start times [s], nominal CPA times [s] and TCPA at the first give-way action [s]
+    :param flags: (6, S, N, N) the monitor's per-pair flags (in ``colregs._FLAG_NAMES`` order)
+    :param vessel_state: the (S, N) previous headings [rad], speeds [m/s] and planned courses [rad], then the
+        finished encounters' sums of the TCPA at the first give-way action [s] and of their durations [s]
+    :param finished: (17, S, N) the finished encounters' counters (in ``colregs._COUNT_NAMES`` order)
+    :param encounters: (S, N, N) the Encounter values of this step
+    :param risk_fields: the (S, N, N) distance [m], relative bearing [rad], DCPA [m], TCPA [s] and domain radius [m]
+    :param motion: the (S, N) headings [rad], speeds [m/s] and planned courses [rad] now
+    :param time_s: (S,) the scenes' times [s]
+    :param first: the monitor's first update (the planned courses now stand in for the previous ones)
+    :param settings: release distance [m], abaft-the-beam bearing [rad], reaction time [s], early action and
+        failed TCPA [s], min course change [rad], min speed reduction fraction, port turn and stand-on course
+        tolerances [rad], stand-on speed tolerance fraction, late action penalty and max DCPA [m]
+    :param tables: (5, 6) per Encounter value: gives way, stands on, starboard duty, crossing stand-on, overtaking pair
+    :param penalty: (S, N) receives the step penalties
+    :return: whether any encounter was released or latched (the roles changed)
+    """
+    prev_heading, prev_speed, prev_planned = vessel_state[0], vessel_state[1], vessel_state[2]
+    heading, speed, planned = motion
+    n_scenes, n = heading.shape
+    two_pi = 2.0 * math.pi
+    deviation = np.empty(n)
+    holding = np.empty(n, dtype=np.bool_)
+    counted = np.empty(finished.shape[0], dtype=np.bool_)
+    scratch = (np.empty(n, dtype=np.bool_), np.empty((n, n), dtype=np.bool_), np.empty((n, n), dtype=np.bool_))
+    changed = False
+    for s in range(n_scenes):
+        released_or_latched, any_latched = _release_and_latch(
+            s, latched, pair_state, flags, vessel_state, finished, encounters, risk_fields, time_s[s], settings, tables,
+            counted,
+        )  # fmt: skip
+        changed = changed or released_or_latched
+        # Deviations from the planned course of the previous update (turning back towards it: not holding).
+        for i in range(n):
+            reference = planned[s, i] if first else prev_planned[s, i]
+            deviation[i] = (heading[s, i] - reference + math.pi) % two_pi - math.pi
+            holding[i] = not abs(deviation[i]) < abs((prev_heading[s, i] - reference + math.pi) % two_pi - math.pi)
+            prev_heading[s, i], prev_speed[s, i], prev_planned[s, i] = heading[s, i], speed[s, i], planned[s, i]
+        penalty[s] = 0.0
+        if any_latched:
+            _score_scene(
+                s,
+                latched,
+                pair_state,
+                flags,
+                (deviation, holding, speed[s]),
+                risk_fields,
+                time_s[s],
+                settings,
+                tables,
+                penalty[s],
+                scratch,
+            )
+    return changed
+
+
+@_jit
+def _release_and_latch(
+    s: int,
+    latched: NDArray[np.int64],
+    pair_state: tuple[NDArray[np.float64], ...],
+    flags: NDArray[np.bool_],
+    vessel_state: tuple[NDArray[np.float64], ...],
+    finished: NDArray[np.float64],
+    encounters: NDArray[np.int64],
+    risk_fields: tuple[NDArray[np.float64], ...],
+    now: float,
+    settings: NDArray[np.float64],
+    tables: NDArray[np.bool_],
+    counted: NDArray[np.bool_],
+) -> tuple[bool, bool]:
+    """Scene ``s`` of :func:`monitor_step`: release the finished encounters (head-on / crossing once the range
+    opens, overtaking once past and clear, any beyond the release range) into the counters, and latch new ones
+    where nothing was latched before (``counted``: scratch of the counters' size).
+
+    :return: whether an encounter was released or latched, and whether any is latched now
+    """
+    ref_speed, early_deadline, failed_deadline, start_time, nominal_cpa_time, action_tcpa = pair_state
+    prev_speed, action_tcpa_sum, duration_sum = vessel_state[1], vessel_state[3], vessel_state[4]
+    distance, bearing, tcpa, radius = risk_fields[0], risk_fields[1], risk_fields[3], risk_fields[4]
+    acted, acted_early, failed, port_turn, stand_on_violation, stand_on_port_turn = flags
+    gives_way, stands_on, overtaking_pair = tables[0], tables[1], tables[4]
+    release_m, abaft_rad, reaction_s, early_s, failed_s = settings[0], settings[1], settings[2], settings[3], settings[4]
+    changed = any_latched = False
+    for i in range(latched.shape[1]):
+        tcpa_sum, time_sum = 0.0, 0.0
+        for j in range(latched.shape[2]):
+            value = latched[s, i, j]
+            if value == 0:
+                if encounters[s, i, j] != 0:
+                    latched[s, i, j] = encounters[s, i, j]
+                    grace = max(tcpa[s, i, j] - reaction_s, 0.0)
+                    ref_speed[s, i, j] = prev_speed[s, i]
+                    early_deadline[s, i, j], failed_deadline[s, i, j] = min(early_s, grace), min(failed_s, grace)
+                    start_time[s, i, j], nominal_cpa_time[s, i, j] = now, now + tcpa[s, i, j]
+                    action_tcpa[s, i, j] = 0.0
+                    flags[:, s, i, j] = False
+                    changed = any_latched = True
+                continue
+            opening = tcpa[s, i, j] < 0.0
+            if opening and overtaking_pair[value]:
+                abaft = abs(bearing[s, i, j]) > abaft_rad or abs(bearing[s, j, i]) > abaft_rad
+                opening = abaft and distance[s, i, j] > max(radius[s, i, j], radius[s, j, i])
+            if not (opening or distance[s, i, j] > release_m):
+                any_latched = True
+                continue
+            give_way, stand_on = gives_way[value], stands_on[value]
+            is_acted, is_early, is_port = acted[s, i, j], acted_early[s, i, j], port_turn[s, i, j]
+            counted[0], counted[1:6] = True, False
+            counted[value] = True  # the type counters follow n_encounters in Encounter order
+            counted[6], counted[7] = give_way, give_way and is_early and not is_port
+            counted[8], counted[9] = give_way and is_acted and not is_early, give_way and failed[s, i, j]
+            counted[10], counted[11] = give_way and is_port, stand_on
+            counted[12] = stand_on and stand_on_violation[s, i, j]
+            counted[13] = stand_on and stand_on_port_turn[s, i, j]
+            counted[14], counted[15], counted[16] = give_way, give_way and is_acted, counted[12] or counted[13]
+            for k in range(counted.shape[0]):
+                if counted[k]:
+                    finished[k, s, i] += 1.0
+            if give_way and is_acted:
+                tcpa_sum += action_tcpa[s, i, j]
+            time_sum += now - start_time[s, i, j]
+            latched[s, i, j] = 0
+            changed = True
+        action_tcpa_sum[s, i] += tcpa_sum
+        duration_sum[s, i] += time_sum
+    return changed, any_latched
+
+
+@_jit
+def _score_scene(
+    s: int,
+    latched: NDArray[np.int64],
+    pair_state: tuple[NDArray[np.float64], ...],
+    flags: NDArray[np.bool_],
+    motion: tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]],
+    risk_fields: tuple[NDArray[np.float64], ...],
+    now: float,
+    settings: NDArray[np.float64],
+    tables: NDArray[np.bool_],
+    penalty: NDArray[np.float64],
+    scratch: tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]],
+) -> None:
+    """Scene ``s`` of :func:`monitor_step`: update the flags of the latched pairs and write the (N,) step penalties.
+
+    :param motion: the (N,) deviations from the planned course [rad], whether each vessel holds its deviation (is
+        not turning back towards the plan) and the speeds [m/s]
+    :param scratch: (N,) and two (N, N) bool work arrays (the give-way duties, late and violating pairs)
+    """
+    ref_speed, early_deadline, failed_deadline, nominal_cpa_time, action_tcpa = (
+        pair_state[0], pair_state[1], pair_state[2], pair_state[4], pair_state[5],
+    )  # fmt: skip
+    deviation, holding, speed = motion
+    bearing, dcpa, tcpa = risk_fields[1], risk_fields[2], risk_fields[3]
+    acted, acted_early, failed, port_turn, stand_on_violation, stand_on_port_turn = flags
+    gives_way, stands_on, starboard_duty, crossing_stand_on = tables[0], tables[1], tables[2], tables[3]
+    min_change, min_slowdown, port_tolerance, stand_on_tolerance = settings[5], settings[6], settings[7], settings[8]
+    speed_tolerance, late_penalty, max_dcpa = settings[9], settings[10], settings[11]
+    n = latched.shape[1]
+    duty, late, violation = scratch
+    duty[:], late[:], violation[:] = False, False, False
+    # Give-way duties first (a stand-on ship's checks read whether the other ship has failed to act).
+    for i in range(n):
+        dev, keeps = deviation[i], holding[i]
+        for j in range(n):
+            value = latched[s, i, j]
+            if not gives_way[value]:
+                continue
+            duty[i] = True
+            tau = nominal_cpa_time[s, i, j] - now
+            turned = keeps and (dev >= min_change if starboard_duty[value] else abs(dev) >= min_change)
+            if turned or speed[i] <= (1.0 - min_slowdown) * ref_speed[s, i, j]:
+                if not acted[s, i, j]:
+                    action_tcpa[s, i, j] = tau
+                    acted_early[s, i, j] = tau >= early_deadline[s, i, j]
+                acted[s, i, j] = True
+            at_risk = dcpa[s, i, j] <= max_dcpa and tcpa[s, i, j] >= 0.0
+            late[i, j] = not acted[s, i, j] and at_risk and tau < early_deadline[s, i, j]
+            failed_now = late[i, j] and tau < failed_deadline[s, i, j]
+            port_now = starboard_duty[value] and keeps and dev <= -port_tolerance
+            failed[s, i, j] = failed[s, i, j] or failed_now
+            port_turn[s, i, j] = port_turn[s, i, j] or port_now
+            violation[i, j] = failed_now or port_now
+    for i in range(n):
+        dev, keeps, worst = deviation[i], holding[i], 0.0
+        for j in range(n):
+            value = latched[s, i, j]
+            if stands_on[value]:
+                other_failed, reference_speed = failed[s, j, i], ref_speed[s, i, j]
+                off_course = keeps and abs(dev) > stand_on_tolerance
+                if (off_course or abs(speed[i] - reference_speed) > speed_tolerance * reference_speed) and not (
+                    other_failed or duty[i]
+                ):
+                    stand_on_violation[s, i, j] = violation[i, j] = True
+                if crossing_stand_on[value] and other_failed and keeps and dev <= -port_tolerance and bearing[s, i, j] < 0.0:
+                    stand_on_port_turn[s, i, j] = violation[i, j] = True
+            worst = max(worst, 1.0 if violation[i, j] else (late_penalty if late[i, j] else 0.0))
+        penalty[i] = worst
+
+
+@_jit
+def step_terms(
+    agents: NDArray[np.intp],
+    vessel_fields: tuple[NDArray[np.float64], ...],
+    risk_fields: tuple[NDArray[np.float64], ...],
+    flags: tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]],
+    agent_state: tuple[NDArray[np.float64], ...],
+    agent_constants: tuple[NDArray[np.float64], ...],
+    actions: tuple[NDArray[np.float64], NDArray[np.float64]],
+    timing: tuple[float, float],
+    columns: NDArray[np.intp],
+    terms: NDArray[np.float64],
+    off_path: NDArray[np.bool_],
+) -> bool:
+    """The departure test, the continuous reward terms and the episode metrics of
+    :meth:`eadrl.envs.maritime.task.MaritimeTask._resolve_outcomes` for S scenes, agent by agent, the agents' state
+    in place.
+
+    :param agents: (A,) the agents' vessel indices
+    :param vessel_fields: the (S, N, 6) vessel states, (S, N) speeds over ground, cross-track errors, distances to
+        goal and COLREGs step penalties [m, rad, m/s, rad/s; m/s; m; m; 1]
+    :param risk_fields: the (S, N, N) distance, DCPA, TCPA, domain radius and collision risk [m, m, s, m, 1]
+    :param flags: the (S, N) vessels that exist (not padding), past their final way-point and with a give-way duty
+        latched, and the (S, A) active agents
+    :param agent_state: the (S, A) previous absolute cross-track errors [m], time spent departing [s], previous
+        distances to goal [m], least distances [m], sums of absolute cross-track errors [m] and path lengths [m],
+        and the (S, A, 2) previous positions [m]
+    :param agent_constants: the (S, A) off-path limits [m], planned steps [m], lengths [m] and cruise speeds [m/s]
+    :param actions: the (S, A, 2) last and previous normalised actions
+    :param timing: the decision interval [s] and the off-path grace time [s]
+    :param columns: the terms' columns of path keeping, progress, speed keeping, collision risk, COLREGs and
+        control smoothness
+    :param terms: (S, A, T) receives those terms (the other columns untouched)
+    :param off_path: (S, A) receives whether each agent has departed its path for the grace time
+    :return: whether an agent is past its final way-point or off its path (an episode may end)
+    """
+    state, speed, cross_track, goal_distance, penalty = vessel_fields
+    distance, dcpa, tcpa, radius, risk = risk_fields
+    exists, past_goal, duty, active = flags
+    abs_cross_prev, departing_s, goal_prev, min_distance, sum_abs_cross, path_length, last_position = agent_state
+    off_path_limit, planned_step, length, cruise = agent_constants
+    last_action, prev_action = actions
+    interval, grace = timing
+    path_keeping, progress, speed_keeping, collision_risk, colregs, smoothness = columns
+    ends = False
+    for s in range(speed.shape[0]):
+        for a in range(agents.shape[0]):
+            i = agents[a]
+            closing, worst, nearest = False, 0.0, math.inf
+            for j in range(speed.shape[1]):
+                if tcpa[s, i, j] > 0.0 and dcpa[s, i, j] < radius[s, i, j] and exists[s, j]:
+                    closing = True
+                    worst = max(worst, risk[s, i, j])
+                nearest = min(nearest, distance[s, i, j])
+            abs_cross = abs(cross_track[s, i])
+            departing = abs_cross > max(abs_cross_prev[s, a], off_path_limit[s, a]) and not (duty[s, i] or closing)
+            departing_s[s, a] = departing_s[s, a] + interval if departing else 0.0
+            off_path[s, a] = departing_s[s, a] >= grace
+            ends = ends or off_path[s, a] or past_goal[s, i]
+            abs_cross_prev[s, a] = abs_cross
+            row = terms[s, a]
+            row[path_keeping] = math.expm1(-abs_cross / length[s, a])
+            row[progress] = (goal_prev[s, a] - goal_distance[s, i]) / planned_step[s, a]
+            goal_prev[s, a] = goal_distance[s, i]
+            ratio = (speed[s, i] - cruise[s, a]) / cruise[s, a]
+            row[speed_keeping] = -(ratio * ratio)
+            row[collision_risk] = -worst
+            row[colregs] = -penalty[s, i]
+            turn, push = last_action[s, a, 0] - prev_action[s, a, 0], last_action[s, a, 1] - prev_action[s, a, 1]
+            row[smoothness] = -(turn * turn + push * push) / 8.0
+            travelled = math.hypot(state[s, i, 0] - last_position[s, a, 0], state[s, i, 1] - last_position[s, a, 1])
+            last_position[s, a, 0], last_position[s, a, 1] = state[s, i, 0], state[s, i, 1]
+            if active[s, a]:
+                min_distance[s, a] = min(min_distance[s, a], nearest)
+                sum_abs_cross[s, a] += abs_cross
+                path_length[s, a] += travelled
+    return ends
+
+
+@_jit
+def update_segments(
+    table: NDArray[np.float64],
+    row_offset: NDArray[np.int64],
+    segment: NDArray[np.int64],
+    vessel_constants: tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    position: NDArray[np.float64],
+    out: NDArray[np.float64],
+    past_final: NDArray[np.bool_],
+) -> None:
+    """:func:`eadrl.envs.maritime.guidance._update_segments` for M vessels, one at a time: switch the way-points
+    where due (``segment`` in place), then the path-following errors into ``out`` and ``past_final``.
+
+    :param table: (rows, 7) segments: start north/east, cos, sin, length, path angle, length after [m, 1, m, rad, m]
+    :param row_offset: (M,) row of each vessel's first segment in ``table``
+    :param segment: (M,) active segments, advanced in place
+    :param vessel_constants: the (M,) last real segments, switch radii [m], LOS look-ahead distances [m] and the
+        (M, 2) final way-points [m]
+    :param position: (M, 2) NED positions [m]
+    :param out: (6, M) receives the path angle [rad], along-track distance [m], cross-track error [m], LOS heading
+        [rad], distance to goal along the path [m] and straight-line goal distance [m]
+    :param past_final: (M,) receives whether each vessel has crossed the line abeam of its final way-point
+    """
+    last_segment, switch_radius_m, lookahead_m, goal_m = vessel_constants
+    two_pi = 2.0 * math.pi
+    for v in range(segment.shape[0]):
+        north, east = position[v, 0], position[v, 1]
+        while True:
+            row = table[row_offset[v] + segment[v]]
+            offset_north, offset_east = north - row[0], east - row[1]
+            along = offset_north * row[2] + offset_east * row[3]
+            to_go = row[4] - along
+            if not (to_go < switch_radius_m[v] and segment[v] < last_segment[v]):
+                break
+            segment[v] += 1
+        cross = offset_east * row[2] - offset_north * row[3]
+        out[0, v], out[1, v], out[2, v] = row[5], along, cross
+        out[3, v] = (row[5] - math.atan(cross / lookahead_m[v]) + math.pi) % two_pi - math.pi
+        out[4, v] = max(to_go + row[6], 0.0)
+        out[5, v] = math.hypot(goal_m[v, 0] - north, goal_m[v, 1] - east)
+        past_final[v] = segment[v] == last_segment[v] and to_go <= 0.0

@@ -36,6 +36,7 @@ term), which agrees with the fused products up to rounding (:mod:`eadrl.envs.mar
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Hashable, Sequence
 from typing import TypeVar
@@ -92,11 +93,13 @@ _FLUSH_TO_ZERO = 1e-150  # sway [m/s] and yaw rate [rad/s] below this are set to
 _Key = TypeVar("_Key", bound=Hashable)
 
 
+@functools.lru_cache(maxsize=64)
 def _quadratic_form(model: VesselModel) -> NDArray[np.float64]:
-    """Matrix A (29, 13) with ``x_dot = A^T [x; p]`` for the working array x and its features p (module docstring).
+    """Matrix A (29, 13) with ``x_dot = A^T [x; p]`` for the working array x and its features p (module docstring),
+    cached per model object (models are immutable; a fleet built at every reset reuses it).
 
     :param model: vessel model
-    :return: A
+    :return: A (read-only)
     """
     feature = _N_WORK + np.arange(_N_FEATURES)
     m11, m22, m23 = model.coriolis_coefficients
@@ -125,6 +128,7 @@ def _quadratic_form(model: VesselModel) -> NDArray[np.float64]:
     form[feature[_DUU], nu_dot] = rudder * model.rudder_inflow_factor
     form[feature[_R_SIN], _COS] = -1.0  # d cos(psi)/dt = -r sin(psi)
     form[feature[_R_COS], _SIN] = 1.0  # d sin(psi)/dt = r cos(psi)
+    form.flags.writeable = False
     return form
 
 
@@ -491,8 +495,8 @@ class FleetDynamics:
         if drift is not None and not isinstance(drift, Drift):
             raise ValueError(f"drift: expected a Drift or None, got {drift!r}")
         self.step_s = check_step(step_s)
-        if compiled and not kernels.AVAILABLE:
-            raise ValueError("FleetDynamics(compiled=True) needs numba (pip install 'eadrl[fast]')")
+        if compiled:
+            kernels.require_numba("FleetDynamics(compiled=True)")
         self.compiled = compiled
         self.drift = drift
         self.autopilot = HeadingSpeedAutopilot(self.models) if autopilot is None else autopilot

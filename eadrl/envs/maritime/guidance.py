@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from eadrl.envs.maritime.compiled import require_numba, update_segments
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 
 
@@ -79,6 +80,8 @@ class WaypointPaths:
     :param paths: one (K_i, 2) array of NED way-points [m] per vessel, K_i >= 2, finite, no zero-length segment
     :param lookahead_m: LOS look-ahead distance Delta, scalar or (N,) [m]
     :param switch_radius_m: way-point switch radius, scalar or (N,) [m]
+    :param compiled: update by the compiled kernel (:func:`eadrl.envs.maritime.compiled.update_segments`, needs numba;
+        the same segments, the LOS headings up to rounding)
     """
 
     def __init__(
@@ -86,6 +89,7 @@ class WaypointPaths:
         paths: Sequence[ArrayLike],
         lookahead_m: float | ArrayLike,
         switch_radius_m: float | ArrayLike,
+        compiled: bool = False,
     ) -> None:
         if len(paths) == 0:
             raise ValueError("paths: expected at least one path, got none")
@@ -134,6 +138,9 @@ class WaypointPaths:
         )
         self._goal_m = padded[np.arange(n_vessels), n_waypoints - 1]
         self._segment = np.zeros(n_vessels, dtype=np.int64)
+        if compiled:
+            require_numba("WaypointPaths(compiled=True)")
+        self.compiled = compiled
 
     @property
     def n_vessels(self) -> int:
@@ -158,7 +165,8 @@ class WaypointPaths:
         position = np.asarray(position_m, dtype=np.float64)
         if position.shape != (self.n_vessels, 2):
             raise ValueError(f"position_m: expected shape ({self.n_vessels}, 2), got shape {position.shape}")
-        return _update_segments(
+        update = _update_segments_compiled if self.compiled else _update_segments
+        return update(
             self._table, self._row_offset, self._segment, self._last_segment, self._switch_radius_m, self._lookahead_m,
             self._goal_m, position,
         )  # fmt: skip
@@ -212,6 +220,27 @@ def _update_segments(
     )
 
 
+def _update_segments_compiled(
+    table: NDArray[np.float64],
+    row_offset: NDArray[np.int64],
+    segment: NDArray[np.int64],
+    last_segment: NDArray[np.int64],
+    switch_radius_m: NDArray[np.float64],
+    lookahead_m: NDArray[np.float64],
+    goal_m: NDArray[np.float64],
+    position: NDArray[np.float64],
+) -> PathErrors:
+    """:func:`_update_segments` by the compiled kernel (the same arguments and errors, the LOS headings up to
+    rounding)."""
+    out = np.empty((6, segment.shape[0]))
+    past_final = np.empty(segment.shape[0], dtype=bool)
+    update_segments(
+        table, row_offset, segment, (last_segment, switch_radius_m, lookahead_m, goal_m), position, out, past_final
+    )
+    path_angle, along, cross, los, to_goal, goal_distance = out
+    return PathErrors(segment.copy(), path_angle, along, cross, los, to_goal, goal_distance, past_final)
+
+
 #: a table row of the segment padding vessels follow: from the origin 1 m due north (cos 1, sin 0, angle 0)
 _DUMMY_SEGMENT = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0])
 
@@ -226,10 +255,13 @@ class StackedPaths:
 
     :param n_scenes: number of scenes S
     :param max_vessels: most vessels in a scene N
+    :param compiled: update by the compiled kernel (as :class:`WaypointPaths`)
     """
 
-    def __init__(self, n_scenes: int, max_vessels: int) -> None:
-        self.n_scenes, self.max_vessels = n_scenes, max_vessels
+    def __init__(self, n_scenes: int, max_vessels: int, compiled: bool = False) -> None:
+        if compiled:
+            require_numba("StackedPaths(compiled=True)")
+        self.n_scenes, self.max_vessels, self.compiled = n_scenes, max_vessels, compiled
         #: vessels per scene
         self.counts = np.zeros(n_scenes, dtype=np.intp)
         shape = (n_scenes, max_vessels)
@@ -275,7 +307,8 @@ class StackedPaths:
         :return: errors with (S, N) fields
         """
         shape = (self.n_scenes, self.max_vessels)
-        errors = _update_segments(
+        update = _update_segments_compiled if self.compiled else _update_segments
+        errors = update(
             self._segments.reshape(-1, 7), self._row_offset, self._segment.reshape(-1), self._last_segment.reshape(-1),
             self._switch_radius_m.reshape(-1), self._lookahead_m.reshape(-1), self._goal_m.reshape(-1, 2),
             np.asarray(position_m, dtype=np.float64).reshape(-1, 2),

@@ -67,7 +67,7 @@ from eadrl.envs.maritime.colregs import (
     classify_encounters_compiled,
     classify_encounters_of,
 )
-from eadrl.envs.maritime.compiled import KERNELS, use_compiled
+from eadrl.envs.maritime.compiled import KERNELS, step_terms, use_compiled
 from eadrl.envs.maritime.compiled import observe as observe_compiled
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics
@@ -99,6 +99,11 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
 _Settings = TypeVar("_Settings")
 #: column of each reward term in :meth:`MaritimeTask.reward_terms`
 TERM = {name: column for column, name in enumerate(DEFAULT_REWARD_WEIGHTS)}
+#: the columns of the terms the compiled kernel computes (:func:`eadrl.envs.maritime.compiled.step_terms`)
+STEP_TERM_COLUMNS = np.array(
+    [TERM[name] for name in ("path_keeping", "progress", "speed_keeping", "collision_risk", "colregs", "control_smoothness")],
+    dtype=np.intp,
+)
 #: features of one target slot of the observation, in order
 TARGET_FEATURES: tuple[str, ...] = (
     "present", "clearance_m", "relative_bearing_rad", "relative_course_rad", "speed_m_s", "dcpa_m", "tcpa_s",
@@ -249,7 +254,7 @@ class MaritimeConfig(EnvConfig):
 
     def colregs_settings(self) -> dict[str, Any]:
         """Keyword arguments of :class:`ColregsMonitor` from ``colregs`` (``thresholds`` as a ColregsThresholds)."""
-        accepted = set(inspect.signature(ColregsMonitor).parameters) - {"n_vessels"}
+        accepted = set(inspect.signature(ColregsMonitor).parameters) - {"n_vessels", "compiled"}  # compiled: kernels
         unknown = sorted(set(self.colregs) - accepted)
         if unknown:
             raise ValueError(f"MaritimeConfig.colregs: unknown setting(s) {unknown}; valid: {', '.join(sorted(accepted))}")
@@ -523,7 +528,7 @@ class MaritimeTask(NavigationTask):
         # Centre distance below which two hulls may touch (half the sum of lengths): the broad phase.
         self._touch_distance_m = 0.5 * (self.length_m[self._pairs[:, 0]] + self.length_m[self._pairs[:, 1]])
         self.paths = WaypointPaths(
-            [v.waypoints_m for v in vessels], cfg.lookahead_lengths * self.length_m, cfg.switch_radius_m
+            [v.waypoints_m for v in vessels], cfg.lookahead_lengths * self.length_m, cfg.switch_radius_m, self.compiled
         )
         self.paths.reset()
         start = np.array([v.waypoints_m[0] for v in vessels])
@@ -550,7 +555,7 @@ class MaritimeTask(NavigationTask):
         # Without land the land distance is the range cap at every step (the observation copies it).
         self.land_distance_m = np.full(n, cfg.observation_range_m)
         self._domain = domain_coefficients(self.length_m, self.beam_m)
-        self.colregs = ColregsMonitor(n, **self._colregs_settings)
+        self.colregs = ColregsMonitor(n, **self._colregs_settings, compiled=self.compiled)
         self.colregs.reset(heading0, self.cruise_m_s)
         self.alive = np.ones(n, dtype=bool)  # vessels in the scene
         if self.replayed.size:
@@ -598,6 +603,7 @@ class MaritimeTask(NavigationTask):
         self._ctrl_flat = ctrl * n
         self._all_controlled = bool(np.array_equal(ctrl, np.arange(n)))
         self._departing_s = np.zeros(n_agents)  # how long each vessel has been moving away beyond the limit
+        self._exists = np.ones(n, dtype=bool)  # every vessel of the scene (the compiled kernel's padding mask)
         self._goal_dist_prev = self.errors.distance_to_goal_m[self.controlled].copy()
 
     def _perturb_start(self, state: NDArray[np.float64], perturbation: Any) -> None:
@@ -783,33 +789,33 @@ class MaritimeTask(NavigationTask):
         return outcomes
 
     def _resolve_outcomes(self, active: NDArray[np.bool_], colregs_penalty: NDArray[np.float64]) -> None:
-        cfg, dyn = self.config, self.dynamics
+        cfg = self.config
         ctrl = self.controlled
-        position = dyn.state[:, 0:2]
         risk = self.risk
         interval = cfg.decision_interval_s
         collided, grounded = self._collided(), self._grounded()
         errors = self.errors
-        goal_dist = errors.distance_to_goal_m[ctrl]
-        cross = errors.cross_track_m[ctrl]
-        abs_cross = np.abs(cross)
-        length = self._ctrl_length_m
-        past_goal = errors.past_final_waypoint[ctrl]
-        # Leaving the path: beyond the limit and still moving away, while the vessel neither has a give-way duty
-        # latched nor a target closing inside her domain (a stand-on vessel's action of Rule 17(b)); once clear
-        # she must head back, and may take her time doing so.
-        closing = (risk.tcpa_s[ctrl] > 0.0) & (risk.dcpa_m[ctrl] < risk.domain_radius_m[ctrl])
-        giving_way = self.colregs.has_give_way_duty[ctrl, 0]
-        departing = abs_cross > np.maximum(self._abs_cross_track_m, self._off_path_limit_m)
-        departing &= ~giving_way & ~closing.any(axis=1)
-        self._departing_s = np.where(departing, self._departing_s + interval, 0.0)
-        off_path = self._departing_s >= cfg.off_path_grace_s
-        self._abs_cross_track_m = abs_cross
         timeout = self.time_s >= self.budget_s - 1e-9
         n_agents = len(ctrl)
         terms = np.zeros((n_agents, len(self.reward_term_names)))
-        if timeout or collided is not None or grounded is not None or (past_goal | off_path).any():
-            inside_gate = abs_cross <= self._arrival_gate_m
+        if self.compiled:
+            off_path, may_end = self._step_terms_compiled(active, colregs_penalty, terms)
+        else:
+            # Leaving the path: beyond the limit and still moving away, while the vessel neither has a give-way
+            # duty latched nor a target closing inside her domain (a stand-on vessel's action of Rule 17(b)); once
+            # clear she must head back, and may take her time doing so.
+            abs_cross = np.abs(errors.cross_track_m[ctrl])
+            closing = (risk.tcpa_s[ctrl] > 0.0) & (risk.dcpa_m[ctrl] < risk.domain_radius_m[ctrl])
+            giving_way = self.colregs.has_give_way_duty[ctrl, 0]
+            departing = abs_cross > np.maximum(self._abs_cross_track_m, self._off_path_limit_m)
+            departing &= ~giving_way & ~closing.any(axis=1)
+            self._departing_s = np.where(departing, self._departing_s + interval, 0.0)
+            off_path = self._departing_s >= cfg.off_path_grace_s
+            self._abs_cross_track_m = abs_cross
+            may_end = bool((errors.past_final_waypoint[ctrl] | off_path).any())
+        if timeout or collided is not None or grounded is not None or may_end:
+            past_goal = errors.past_final_waypoint[ctrl]
+            inside_gate = np.abs(errors.cross_track_m[ctrl]) <= self._arrival_gate_m
             arrived, missed = past_goal & inside_gate, past_goal & ~inside_gate
             outcomes = self._end_episodes(active, collided, grounded, arrived, missed, off_path, timeout)
             terms[:, TERM["arrival"]] = [r == "arrived" for r in outcomes]
@@ -820,25 +826,40 @@ class MaritimeTask(NavigationTask):
             terms[:, TERM["collision"]] = -0.0
             terms[:, TERM["navigation_failure"]] = -0.0
         self._outcomes = outcomes
-        # Reward terms of the step (unweighted; see the module docstring).
+        all_active = bool(active.all())
+        if not self.compiled:
+            self._step_terms(active, colregs_penalty, terms, abs_cross, closing, all_active)
+        if not all_active:
+            terms[~active] = 0.0
+        self._terms = terms
+
+    def _step_terms(
+        self,
+        active: NDArray[np.bool_],
+        colregs_penalty: NDArray[np.float64],
+        terms: NDArray[np.float64],
+        abs_cross: NDArray[np.float64],
+        closing: NDArray[np.bool_],
+        all_active: bool,
+    ) -> None:
+        """The continuous reward terms of the step (unweighted; see the module docstring) into ``terms``, and the
+        episode metrics."""
+        ctrl, dyn, risk = self.controlled, self.dynamics, self.risk
+        goal_dist = self.errors.distance_to_goal_m[ctrl]
         progress = (self._goal_dist_prev - goal_dist) / self._planned_step_m
         self._goal_dist_prev = goal_dist
         speed = dyn.speed_m_s[ctrl]
         cruise = self._ctrl_cruise_m_s
-        terms[:, TERM["path_keeping"]] = np.expm1(-abs_cross / length)
+        terms[:, TERM["path_keeping"]] = np.expm1(-abs_cross / self._ctrl_length_m)
         terms[:, TERM["progress"]] = progress
         terms[:, TERM["speed_keeping"]] = -(((speed - cruise) / cruise) ** 2)
         terms[:, TERM["collision_risk"]] = -np.where(closing, risk.collision_risk[ctrl], 0.0).max(axis=1, initial=0.0)
         terms[:, TERM["colregs"]] = -colregs_penalty[ctrl]
         change = self.last_action - self.prev_action
         terms[:, TERM["control_smoothness"]] = -(change * change).sum(axis=1) / 8.0
-        all_active = active.all()
-        if not all_active:
-            terms[~active] = 0.0
-        self._terms = terms
         # Episode metrics.
         nearest = risk.distance_m[ctrl].min(axis=1, initial=np.inf)
-        ctrl_position = position[ctrl]
+        ctrl_position = dyn.state[ctrl, 0:2]
         travelled = np.hypot(*(ctrl_position - self._last_position_m).T)
         self._last_position_m = ctrl_position
         if all_active:
@@ -849,6 +870,40 @@ class MaritimeTask(NavigationTask):
             self.min_distance_m = np.where(active, np.minimum(self.min_distance_m, nearest), self.min_distance_m)
             self.sum_abs_cross_track_m += np.where(active, abs_cross, 0.0)
             self.path_length_m += np.where(active, travelled, 0.0)
+
+    def _step_terms_compiled(
+        self, active: NDArray[np.bool_], colregs_penalty: NDArray[np.float64], terms: NDArray[np.float64]
+    ) -> tuple[NDArray[np.bool_], bool]:
+        """The departure test, the continuous terms and the episode metrics by the compiled kernel (the agents' state
+        in place).
+
+        :return: the (n_agents,) agents off their path, and whether an agent is past its final way-point or off its
+            path (an episode may end)
+        """
+        dyn, errors, risk = self.dynamics, self.errors, self.risk
+        off_path = np.empty((1, len(self.controlled)), dtype=bool)
+        vessel_fields = (dyn.state, dyn.speed_m_s, errors.cross_track_m, errors.distance_to_goal_m, colregs_penalty)
+        risk_fields = (risk.distance_m, risk.dcpa_m, risk.tcpa_s, risk.domain_radius_m, risk.collision_risk)
+        flags = (self._exists, errors.past_final_waypoint, self.colregs.has_give_way_duty[:, 0])
+        agent_state = (
+            self._abs_cross_track_m, self._departing_s, self._goal_dist_prev, self.min_distance_m,
+            self.sum_abs_cross_track_m, self.path_length_m, self._last_position_m,
+        )  # fmt: skip
+        agent_constants = (self._off_path_limit_m, self._planned_step_m, self._ctrl_length_m, self._ctrl_cruise_m_s)
+        may_end = step_terms(
+            self.controlled,
+            tuple(field[None] for field in vessel_fields),
+            tuple(field[None] for field in risk_fields),
+            (*(flag[None] for flag in flags), active[None]),
+            tuple(array[None] for array in agent_state),
+            tuple(array[None] for array in agent_constants),
+            (self.last_action[None], self.prev_action[None]),
+            (self.config.decision_interval_s, self.config.off_path_grace_s),
+            STEP_TERM_COLUMNS,
+            terms[None],
+            off_path,
+        )
+        return off_path[0], may_end
 
     # ------------------------------------------------------------------ outputs
     def outcomes(self) -> list[str | None]:

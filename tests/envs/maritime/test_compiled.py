@@ -14,6 +14,7 @@ trajectories of single envs on them bit for bit, as on numpy.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -22,10 +23,16 @@ from gymnasium.vector import AutoresetMode
 
 from eadrl.envs.maritime import compiled
 from eadrl.envs.maritime.autopilot import HeadingSpeedAutopilot
-from eadrl.envs.maritime.colregs import classify_encounters_compiled, classify_encounters_of
+from eadrl.envs.maritime.colregs import (
+    ColregsMonitor,
+    StackedColregsMonitor,
+    classify_encounters_compiled,
+    classify_encounters_of,
+)
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
+from eadrl.envs.maritime.guidance import StackedPaths, WaypointPaths
 from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_compiled, pairwise_risk_of, vessel_arrays
 from eadrl.envs.maritime.task import MaritimeConfig
 from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
@@ -161,6 +168,126 @@ def test_compiled_encounter_classification_matches_numpy(n_scenes: int | None) -
     assert found == set(range(6))  # every kind of encounter (and none)
 
 
+def _monitor_state(monitor: ColregsMonitor) -> dict[str, Any]:
+    """Every per-pair and per-vessel state array of a monitor, its flags and counters."""
+    names = ("latched", "_ref_speed_m_s", "_early_deadline_tcpa_s", "_failed_deadline_tcpa_s", "_start_time_s")
+    names += ("_nominal_cpa_time_s", "_action_tcpa_s", "_prev_heading_rad", "_prev_speed_m_s", "_prev_planned_course_rad")
+    names += ("_finished_action_tcpa_sum_s", "_finished_duration_sum_s", "_gives_way", "_has_give_way_duty")
+    return {
+        **{name: getattr(monitor, name) for name in names},
+        **{f"flag {name}": flag for name, flag in monitor._flags.items()},
+        **{f"finished {name}": values for name, values in monitor._finished.items()},
+    }
+
+
+@needs_numba
+@pytest.mark.parametrize("n_scenes", [None, 3])
+def test_compiled_monitor_matches_numpy(n_scenes: int | None) -> None:
+    """Ships on random courses that turn, slow down and speed up at random, so that encounters start and end and
+    every flag of the monitor is set; the compiled update keeps exactly the numpy one's state (sums within rounding)."""
+    rng = np.random.default_rng(9)
+    n = 6
+    shape = (n,) if n_scenes is None else (n_scenes, n)
+    settings = {"early_action_tcpa_s": 1500.0, "give_way_failed_tcpa_s": 200.0, "release_distance_m": 4000.0}
+    if n_scenes is None:
+        monitors = [ColregsMonitor(n, **settings, compiled=flag) for flag in (False, True)]
+    else:
+        monitors = [StackedColregsMonitor(n_scenes, n, **settings, compiled=flag) for flag in (False, True)]
+    length = np.full(n, 80.0)
+    bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
+    domain = (bow, ahead_starboard, astern_port) if n_scenes is None else (bow, ahead_starboard[:, None], astern_port[:, None])
+    position, heading = rng.uniform(-2500, 2500, (*shape, 2)), rng.uniform(-3, 3, shape)
+    cruise = rng.uniform(3, 7, shape)
+    speed, planned = cruise.copy(), heading.copy()
+    for monitor in monitors:
+        monitor.reset(heading, speed)
+    penalties, flagged = [], set()
+    for step in range(300):
+        turn = rng.random(shape) < 0.05
+        heading = np.where(turn, heading + rng.choice([-0.8, -0.3, 0.3, 0.8], shape), heading + rng.normal(0, 0.02, shape))
+        speed = np.where(rng.random(shape) < 0.03, cruise * rng.choice([0.3, 1.0, 1.4], shape), speed)
+        planned = np.where(rng.random(shape) < 0.02, heading, planned)
+        velocity = speed[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+        position = position + 10.0 * velocity
+        far = np.abs(position) > 3500.0  # ships that leave the box come back on the other side
+        position = np.where(far, -0.9 * position, position)
+        if n_scenes is None:
+            operands = vessel_arrays(position, velocity)
+        else:
+            operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
+        risk = pairwise_risk_of(operands, heading, domain)
+        encounters = classify_encounters_of(operands, heading, risk)
+        time_s = 10.0 * step if n_scenes is None else np.full((n_scenes, 1, 1), 10.0 * step)
+        reference, fast = (m.update_of(encounters, risk, heading, speed, time_s, planned) for m in monitors)
+        assert np.array_equal(bits(fast), bits(reference)), step
+        penalties.append(reference)
+        flagged.update(name for name, flag in monitors[0]._flags.items() if flag.any())
+    reference_state, fast_state = (_monitor_state(m) for m in monitors)
+    for name, expected in reference_state.items():
+        if name in ("_finished_action_tcpa_sum_s", "_finished_duration_sum_s"):
+            np.testing.assert_allclose(fast_state[name], expected, rtol=1e-12, err_msg=name)
+        else:
+            assert np.array_equal(fast_state[name], expected), name
+    assert flagged == set(monitors[0]._flags), flagged
+    assert set(np.unique(penalties).tolist()) == {0.0, 0.5, 1.0}
+    assert monitors[0]._finished["n_encounters"].sum() > 10
+    if n_scenes is None:
+        close(monitors[1].summary(), monitors[0].summary(), "summary")
+
+
+@needs_numba
+def test_compiled_guidance_matches_numpy() -> None:
+    """Paths with short segments (several switched in one update) and positions past the final way-point."""
+    rng = np.random.default_rng(10)
+    waypoints = [np.cumsum(rng.uniform(-800, 800, (k, 2)), axis=0) for k in (2, 3, 6, 9)]
+    waypoints[2][3] = waypoints[2][2] + 5.0  # a segment shorter than the switch radius
+    lookahead = rng.uniform(100, 400, 4)
+    paths = [WaypointPaths(waypoints, lookahead, 60.0, compiled=flag) for flag in (False, True)]
+    position = np.array([path[0] for path in waypoints])
+    passed = 0
+    for _ in range(400):
+        goal = np.array([path[-1] for path in waypoints])
+        position = position + 0.01 * (goal - position) + rng.normal(0, 15, (4, 2))
+        reference, fast = (path.update(position) for path in paths)
+        for name, expected, got in zip(reference._fields, reference, fast, strict=True):
+            assert got.shape == expected.shape and got.dtype == expected.dtype, name
+            if name in ("segment_index", "past_final_waypoint", "along_track_m", "cross_track_m", "path_angle_rad"):
+                assert np.array_equal(got, expected), name
+            else:
+                np.testing.assert_allclose(got, expected, **TOLERANCE, err_msg=name)
+        passed += int(reference.past_final_waypoint.any())
+    assert passed and (paths[0]._segment >= 4).sum() == 2  # switched through the short segment
+
+
+@needs_numba
+def test_compiled_outcomes_and_reward_terms_match_numpy() -> None:
+    """:meth:`MaritimeTask._resolve_outcomes` of copies of a running task, one on numpy and one on the kernel, with
+    agents inactive and COLREGs penalties at random: the same outcomes, reward terms, departure times and metrics."""
+    env = SeaMultiVesselEnv(config={"n_vessels": 6})
+    env.reset(seed=13)
+    rng = np.random.default_rng(14)
+    ended = 0
+    for _ in range(300):
+        _, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        task = env.task
+        active = rng.random(len(task.controlled)) > 0.2
+        penalty = rng.choice([0.0, 0.5, 1.0], task.n_vessels)
+        reference, fast = copy.deepcopy(task), copy.deepcopy(task)
+        fast.compiled = True
+        for each in (reference, fast):
+            each._resolve_outcomes(active, penalty)
+        assert fast.outcomes() == reference.outcomes() and fast.final_reason == reference.final_reason
+        assert np.array_equal(fast.alive, reference.alive) and np.array_equal(fast.finished, reference.finished)
+        for name in ("_terms", "_departing_s", "_abs_cross_track_m", "_goal_dist_prev", "min_distance_m"):
+            close(getattr(fast, name), getattr(reference, name), name)
+        for name in ("sum_abs_cross_track_m", "path_length_m", "_last_position_m"):
+            close(getattr(fast, name), getattr(reference, name), name)
+        ended += sum(reason is not None for reason in reference.outcomes())
+        if terminated or truncated:
+            env.reset()
+    assert ended >= 2
+
+
 @needs_numba
 @pytest.mark.parametrize(
     ("env_class", "config"), [(SeaMultiVesselEnv, {}), (SeaEncounterEnv, ADVERSE_WITH_CURRENT)], ids=["multi", "encounter"]
@@ -224,7 +351,11 @@ def test_kernel_choice_is_checked_and_falls_back_to_numpy_without_numba(monkeypa
     with pytest.warns(UserWarning, match="numba is not installed"):
         env = SeaEncounterEnv(config={"kernels": "numba"})
     assert not env.task.compiled
-    with pytest.raises(ValueError, match="needs numba"):
+    with pytest.raises(ValueError, match=r"FleetDynamics\(compiled=True\) needs numba"):
         FleetDynamics([SUPPLY_VESSEL], compiled=True)
+    with pytest.raises(ValueError, match=r"ColregsMonitor\(compiled=True\) needs numba"):
+        ColregsMonitor(2, compiled=True)
+    with pytest.raises(ValueError, match=r"StackedPaths\(compiled=True\) needs numba"):
+        StackedPaths(1, 2, compiled=True)
     with pytest.raises(RuntimeError, match="need numba"):
         compiled.warm_up()
