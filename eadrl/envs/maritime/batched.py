@@ -47,7 +47,16 @@ from eadrl.envs.common.env import EpisodeBook, JointNavigationEnv, NavigationEnv
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, ObservationLayout
 from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.common.task import TRUNCATION_REASONS
-from eadrl.envs.maritime.colregs import ROLE_FLAGS, ROLE_TABLE, Encounter, Role, StackedColregsMonitor
+from eadrl.envs.maritime.colregs import (
+    ROLE_FLAGS,
+    ROLE_TABLE,
+    Encounter,
+    Role,
+    StackedColregsMonitor,
+    classify_encounters_of,
+    sense_compiled,
+    sense_operands,
+)
 from eadrl.envs.maritime.compiled import observe as observe_compiled
 from eadrl.envs.maritime.compiled import step_terms
 from eadrl.envs.maritime.dynamics import StackedFleetDynamics
@@ -55,7 +64,7 @@ from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaImazuEnv, SeaMultiVesse
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.guidance import PathErrors, StackedPaths
 from eadrl.envs.maritime.imazu import imazu_scenario
-from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_compiled, pairwise_risk_of
+from eadrl.envs.maritime.risk import PairwiseRisk, domain_coefficients, pairwise_risk_of
 from eadrl.envs.maritime.task import (
     _N_OWN_FEATURES,
     SCRIPTED_GIVE_WAY_TURN_RAD,
@@ -141,14 +150,15 @@ class BatchedMaritimeTask:
         self.dynamics = StackedFleetDynamics(
             s, n, self.model, config.autopilot_gains(), config.integration_step_s, compiled=template.compiled
         )
-        self._pairwise_risk = pairwise_risk_compiled if template.compiled else pairwise_risk_of
-        self._classify, self._compiled = template._classify, template.compiled
+        self._compiled = template.compiled
         self.paths = StackedPaths(s, n, compiled=template.compiled)
         self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings(), compiled=template.compiled)
         bow, inv_ahead_starboard, inv_astern_port = domain_coefficients(
             np.full(n, self.model.length_m), np.full(n, self.model.beam_m)
         )
         self._domain = (bow, inv_ahead_starboard[:, None], inv_astern_port[:, None])  # the same for every scene
+        if template.compiled:
+            self._sense_operands = sense_operands(self._domain, config.risk_distance_m)
         self._pairs = np.triu_indices(n, 1)
         self._touch_distance_m = self.model.length_m  # half the summed lengths of two default vessels
         self._exists = np.zeros((s, n), dtype=bool)  # real vessels (the others pad the scene)
@@ -331,8 +341,11 @@ class BatchedMaritimeTask:
         state = dynamics.state
         position, heading = state[..., 0:2], state[..., 2]
         self.errors = self.paths.update(position)
+        if self._compiled:  # one kernel call: the risk, the encounters and the masks
+            self.risk, self.encounters = sense_compiled(state, dynamics.velocity_ned_m_s, self.alive, self._sense_operands)
+            return
         positions_and_velocities = np.stack((position, dynamics.velocity_ned_m_s)).view(np.complex128)[..., 0]
-        risk = self._pairwise_risk(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
+        risk = pairwise_risk_of(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
         dead = ~self.alive
         gone = dead[..., :, None] | dead[..., None, :]
         self.risk = risk._replace(
@@ -340,7 +353,7 @@ class BatchedMaritimeTask:
             collision_risk=np.where(gone, 0.0, risk.collision_risk),
             in_domain=risk.in_domain & ~gone,
         )
-        self.encounters = self._classify(positions_and_velocities, heading, self.risk)
+        self.encounters = classify_encounters_of(positions_and_velocities, heading, self.risk)
         self.encounters[gone] = _NONE
 
     def _collided(self) -> NDArray[np.bool_]:

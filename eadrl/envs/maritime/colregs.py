@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from eadrl.envs.maritime.compiled import monitor_step, require_numba
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.risk import PairwiseRisk, _vessel_arrays
+from eadrl.envs.maritime.risk import _kernel_constants as _risk_kernel_constants
 
 
 class Encounter(IntEnum):
@@ -316,6 +317,81 @@ def classify_encounters_compiled(
         out.reshape(-1, n, n),
     )
     return out
+
+
+#: the constant operands of :func:`sense_compiled` (:func:`sense_operands`)
+SenseOperands = tuple[
+    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.int64],
+]
+
+
+def sense_operands(
+    domain: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    risk_distance_m: float,
+    thresholds: ColregsThresholds = ColregsThresholds(),
+) -> SenseOperands:
+    """The operands of :func:`sense_compiled` that stay the same over an episode (built once per reset).
+
+    :param domain: :func:`~eadrl.envs.maritime.risk.domain_coefficients` of the N vessels, the same for every scene
+        or one per scene
+    :param risk_distance_m: d_R [m], > 0
+    :param thresholds: sector limits and gate
+    :raises ValueError: on a d_R that is not finite and > 0
+    """
+    if not 0.0 < risk_distance_m < np.inf:
+        raise ValueError(f"risk_distance_m must be finite and > 0, got {risk_distance_m}")
+    bow_m, inv_ahead_starboard, inv_astern_port = domain
+    n = bow_m.shape[-1]
+    kernel_domain = (
+        bow_m.reshape(-1, n),
+        inv_ahead_starboard.reshape(2, -1, n, n, 2),
+        inv_astern_port.reshape(2, -1, n, n, 2),
+    )
+    return (
+        kernel_domain, _risk_kernel_constants(risk_distance_m), _gate_constants(thresholds), _kernel_constants(thresholds),
+        _STAND_ON_MIRROR,
+    )  # fmt: skip
+
+
+def sense_compiled(
+    state: NDArray[np.float64], velocity_m_s: NDArray[np.float64], alive: NDArray[np.bool_], operands: SenseOperands
+) -> tuple[PairwiseRisk, NDArray[np.int64]]:
+    """:func:`~eadrl.envs.maritime.risk.pairwise_risk_compiled` and :func:`classify_encounters_compiled` in one call
+    of the compiled kernel (needs numba), the pairs with a vessel not ``alive`` masked: infinitely far, no risk, not
+    in the domain, no encounter.
+
+    :param state: (..., N, 6) vessel states [m, rad, m/s, rad/s]
+    :param velocity_m_s: (..., N, 2) velocities over ground (north, east) [m/s]
+    :param alive: (..., N) vessels in the scene
+    :param operands: :func:`sense_operands` of the scenes' domains, d_R and thresholds
+    :return: the :class:`~eadrl.envs.maritime.risk.PairwiseRisk` with (..., N, N) fields and the (..., N, N) int
+        array of :class:`Encounter` values
+    """
+    from eadrl.envs.maritime.compiled import sense as kernel
+
+    shape = alive.shape
+    n = shape[-1]
+    out = np.empty((6, *shape, n))
+    in_domain = np.empty((*shape, n), dtype=bool)
+    encounters = np.empty((*shape, n), dtype=np.int64)
+    kernel(
+        state.reshape(-1, n, 6), velocity_m_s.reshape(-1, n, 2), alive.reshape(-1, n), *operands,
+        out.reshape(6, -1, n, n), in_domain.reshape(-1, n, n), encounters.reshape(-1, n, n),
+    )  # fmt: skip
+    distance, bearing, dcpa, tcpa, radius, risk = out
+    return PairwiseRisk(distance, bearing, dcpa, tcpa, radius, in_domain, risk), encounters
+
+
+@functools.lru_cache(maxsize=8)
+def _gate_constants(thresholds: ColregsThresholds) -> NDArray[np.float64]:
+    """The encounter gate's max_tcpa_s, max_dcpa_m and close_range_m for the compiled sense kernel."""
+    constants = np.array([float(value) for value in thresholds._operands[:3]])
+    constants.flags.writeable = False
+    return constants
 
 
 @functools.lru_cache(maxsize=8)

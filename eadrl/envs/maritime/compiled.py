@@ -1,5 +1,7 @@
-"""Optional compiled (numba) kernels of the sea simulator's step: the fleet dynamics' sub-step loop, the pairwise
-risk, the COLREGs encounter classification and the observation.
+"""Optional compiled (numba) kernels of the sea simulator's step: the fleet dynamics' sub-step loop (with the
+velocities over ground), the pairwise risk and the COLREGs encounter classification (also fused into one
+:func:`sense` call with the masks of vessels gone), the observation, the COLREGs monitor, the reward terms, the
+guidance update and the trace values.
 
 The numpy path (:class:`~eadrl.envs.maritime.dynamics.FleetDynamics`' fused matrix products) is the reference and the
 default; these kernels compute the same model in plain loops, one vessel at a time, and are switched on by
@@ -104,11 +106,12 @@ def advance_fleets(
     products: tuple[NDArray[np.intp], NDArray[np.intp], tuple[int, int]],
     law: tuple[NDArray[np.float64], ...],
     rate_step: NDArray[np.float64],
+    ground: tuple[NDArray[np.float64], NDArray[np.float64]],
 ) -> None:
     """Advance the moving vessels of S scenes by ``n_steps`` sub-steps of ``dt_s``, in place: autopilot demand within
     the magnitude limits, rate limit, RK4 with the actuators held (cos/sin integrated); then the heading wrapped to
-    [-pi, pi) and sway / yaw rate below 1e-150 flushed to 0. Vessel column j of every scene has the parameters of
-    index j.
+    [-pi, pi) and sway / yaw rate below 1e-150 flushed to 0; then every column's velocity and speed over ground.
+    Vessel column j of every scene has the parameters of index j.
 
     :param work: (S, 13, N) working arrays (rows of :mod:`eadrl.envs.maritime.dynamics`)
     :param integrators: (S, 2, N) autopilot integrators, stored multiplied by their gains
@@ -125,6 +128,8 @@ def advance_fleets(
         lower and upper signal limits and (2, N) integration gains times ``dt_s``
         (:meth:`~eadrl.envs.maritime.autopilot.HeadingSpeedAutopilot.law`)
     :param rate_step: (2, N) largest rudder [rad] and thrust [N] change per sub-step
+    :param ground: (S, N, 2) receives the velocities over ground ``R(psi) [u, v] + drift`` (north, east) [m/s] and
+        (S, N) the speeds over ground [m/s] of the new states (all N columns)
     """
     rows, cols, values = form
     left, right, abs_left = products
@@ -182,6 +187,20 @@ def advance_fleets(
             for w in (4, 5):
                 if abs(x[w]) < 1e-150:
                     x[w] = 0.0
+    _ground_velocity(work, ground[0], ground[1])
+
+
+@_jit
+def _ground_velocity(work: NDArray[np.float64], velocity: NDArray[np.float64], speed: NDArray[np.float64]) -> None:
+    """The (S, N, 2) velocities ``R(psi) [u, v] + drift`` (north, east) and (S, N) speeds over ground of every column
+    of (S, 13, N) working arrays, into ``velocity`` and ``speed`` [m/s]."""
+    for s in range(work.shape[0]):
+        for j in range(work.shape[2]):
+            x = work[s, :, j]
+            cos_psi, sin_psi = math.cos(x[2]), math.sin(x[2])
+            north = (x[3] * cos_psi - x[4] * sin_psi) + x[11]
+            east = (x[3] * sin_psi + x[4] * cos_psi) + x[12]
+            velocity[s, j, 0], velocity[s, j, 1], speed[s, j] = north, east, math.hypot(north, east)
 
 
 def warm_up() -> float:
@@ -353,6 +372,102 @@ def classify_encounters(
         for i in range(n):
             for j in range(n):
                 out[s, i, j] = give_way[i, j] + mirror[give_way[j, i]]
+
+
+@_jit
+def sense(
+    state: NDArray[np.float64],
+    velocity: NDArray[np.float64],
+    alive: NDArray[np.bool_],
+    domain: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    risk_constants: NDArray[np.float64],
+    gate_constants: NDArray[np.float64],
+    class_constants: NDArray[np.float64],
+    mirror: NDArray[np.int64],
+    out: NDArray[np.float64],
+    in_domain: NDArray[np.bool_],
+    encounters: NDArray[np.int64],
+) -> None:
+    """The pairwise risk and the COLREGs encounters of S scenes in one call (:func:`pairwise_risk`, then
+    :func:`classify_encounters` gated as :func:`eadrl.envs.maritime.colregs.classify_encounters_compiled` gates it),
+    the pairs with a vessel gone masked as :meth:`eadrl.envs.maritime.task.MaritimeTask._sense` masks them (infinitely
+    far, no risk, not in the domain, no encounter).
+
+    :param state: (S, N, 6) vessel states [m, rad, m/s, rad/s]
+    :param velocity: (S, N, 2) velocities over ground (north, east) [m/s]
+    :param alive: (S, N) vessels in the scene
+    :param domain: the (S or 1, N) bow semi-axes [m] and (2, S or 1, N, N, 2) inverse semi-axes of :func:`pairwise_risk`
+    :param risk_constants: the constants of :func:`pairwise_risk`
+    :param gate_constants: the encounter gate's largest TCPA [s], largest DCPA [m] and close range [m]
+    :param class_constants: the constants of :func:`classify_encounters`
+    :param mirror: the stand-on Encounter value of each give-way value
+    :param out: (6, S, N, N) receives the fields of :func:`pairwise_risk`
+    :param in_domain: (S, N, N) receives the in-domain flags
+    :param encounters: (S, N, N) receives the Encounter values
+    """
+    n_scenes, n = alive.shape
+    positions_and_velocities = np.empty((2, n_scenes, n), dtype=np.complex128)
+    heading = np.empty((n_scenes, n))
+    for s in range(n_scenes):
+        for j in range(n):
+            positions_and_velocities[0, s, j] = complex(state[s, j, 0], state[s, j, 1])
+            positions_and_velocities[1, s, j] = complex(velocity[s, j, 0], velocity[s, j, 1])
+            heading[s, j] = state[s, j, 2]
+    bow_m, ahead_starboard, astern_port = domain
+    pairwise_risk(positions_and_velocities, heading, bow_m, (ahead_starboard, astern_port), risk_constants, out, in_domain)
+    distance, dcpa, tcpa, risk = out[0], out[2], out[3], out[5]
+    max_tcpa, max_dcpa, close_range = gate_constants
+    gate = np.empty((n_scenes, n, n), dtype=np.bool_)
+    for s in range(n_scenes):
+        for i in range(n):
+            for j in range(n):
+                if not (alive[s, i] and alive[s, j]):
+                    distance[s, i, j], risk[s, i, j], in_domain[s, i, j] = math.inf, 0.0, False
+                t = tcpa[s, i, j]
+                gate[s, i, j] = t > 0.0 and ((t <= max_tcpa and dcpa[s, i, j] <= max_dcpa) or distance[s, i, j] <= close_range)
+    classify_encounters(positions_and_velocities, heading, gate, class_constants, mirror, encounters)
+    for s in range(n_scenes):
+        for i in range(n):
+            for j in range(n):
+                if not (alive[s, i] and alive[s, j]):
+                    encounters[s, i, j] = 0
+
+
+@_jit
+def trace_values(
+    own_fields: tuple[NDArray[np.float64], ...],
+    risk_fields: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    action: NDArray[np.float64],
+    agents: NDArray[np.intp],
+    out: NDArray[np.float64],
+) -> None:
+    """The numbers of :meth:`eadrl.envs.maritime.task.MaritimeTask.trace_rows` (its ``_TRACE_FIELDS``), agent by
+    agent, into ``out``.
+
+    :param own_fields: the (N, 6) vessel states, (N,) speeds over ground, rudder angles, thrusts, cross-track errors,
+        path angles and distances to goal [m, rad, m/s, rad/s; m/s, rad, N, m, rad, m]
+    :param risk_fields: the (N, N) distance, domain radius and collision risk [m, m, 1]
+    :param action: (A, 2) the last normalised actions
+    :param agents: (A,) the agents' vessel indices
+    :param out: (A, 17) receives the trace values
+    """
+    state, speed, rudder, thrust, cross_track, path_angle, goal_distance = own_fields
+    distance, radius, risk = risk_fields
+    two_pi = 2.0 * math.pi
+    for a in range(agents.shape[0]):
+        i = agents[a]
+        row = out[a]
+        for f in range(6):
+            row[f] = state[i, f]
+        row[6], row[7], row[8], row[9] = speed[i], rudder[i], thrust[i], cross_track[i]
+        row[10] = (state[i, 2] - path_angle[i] + math.pi) % two_pi - math.pi
+        row[11] = goal_distance[i]
+        nearest, clearance, worst = math.inf, math.inf, 0.0
+        for j in range(distance.shape[1]):
+            nearest = min(nearest, distance[i, j])
+            clearance = min(clearance, distance[i, j] - radius[i, j])
+            worst = max(worst, risk[i, j])
+        row[12], row[13], row[14], row[15], row[16] = nearest, clearance, worst, action[a, 0], action[a, 1]
 
 
 @_jit

@@ -430,7 +430,7 @@ class _CompiledIntegrator:
         step_s: float,
     ) -> None:
         # The cubic feature is the last pair (delta u) times its right factor u (what the kernel computes).
-        assert _DUU == _N_PAIRS and _DU == _N_PAIRS - 1
+        assert _DUU == _N_PAIRS and _DU == _N_PAIRS - 1 and (_DRIFT_NORTH, _DRIFT_EAST) == (11, 12)
         entries = [np.nonzero(form) for form in forms]
         width = max(len(rows) for rows, _ in entries)
         n = len(forms)
@@ -451,14 +451,20 @@ class _CompiledIntegrator:
         moving: NDArray[np.bool_],
         counts: NDArray[np.intp],
         n_steps: int,
-    ) -> None:
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Advance (S, 13, N) working arrays and their (S, 2, N) autopilot integrators by ``n_steps`` sub-steps, in
         place (validated (S, N) set-points; the vessels not ``moving`` and the columns beyond ``counts`` untouched).
+
+        :return: the new (S, N, 2) velocities [m/s] and (S, N) speeds [m/s] over ground, read-only
         """
+        n_scenes, _, n = work.shape
+        velocity, speed = np.empty((n_scenes, n, 2)), np.empty((n_scenes, n))
         kernels.advance_fleets(
             work, integrators, heading_ref, speed_ref, moving, counts, n_steps, self.step_s, self.form, self._PRODUCTS,
-            self.law, self.rate_step,
+            self.law, self.rate_step, (velocity, speed),
         )  # fmt: skip
+        velocity.flags.writeable = speed.flags.writeable = False
+        return velocity, speed
 
 
 class FleetDynamics:
@@ -715,12 +721,14 @@ class FleetDynamics:
             self._set_drift(self._time_s + 0.5 * n_steps * self.step_s)
         if isinstance(self._integrator, _CompiledIntegrator):
             moving = self._all_moving if mask is None else mask[None, :]
-            self._integrator.run(
+            velocity, speed = self._integrator.run(
                 self._work[None], self.autopilot.integrators[None], heading_ref[None], speed_ref[None], moving, self._count,
                 n_steps,
             )  # fmt: skip
-        else:
-            self._integrator.run(self._work, heading_ref, speed_ref, n_steps, None if mask is None else mask[None, :])
+            self._time_s += n_steps * self.step_s
+            self._velocity, self._speed = velocity[0], speed[0]
+            return
+        self._integrator.run(self._work, heading_ref, speed_ref, n_steps, None if mask is None else mask[None, :])
         self._time_s += n_steps * self.step_s
         self._velocity = self._speed = None
 
@@ -987,8 +995,9 @@ class StackedFleetDynamics:
             headings, speeds = heading_ref[vessels], speed_ref[vessels]
             if not (np.isfinite(headings).all() and np.isfinite(speeds).all() and speeds.min(initial=0.0) >= 0.0):
                 raise ValueError(f"advance: set-points must be finite (speeds >= 0), got {headings!r} and {speeds!r}")
-            self._compiled.run(self._work, self._integrators, heading_ref, speed_ref, mask, self.counts, n_steps)
-            self._velocity = self._speed = None
+            self._velocity, self._speed = self._compiled.run(
+                self._work, self._integrators, heading_ref, speed_ref, mask, self.counts, n_steps
+            )
             return
         for count, scenes in self._groups:
             headings, speeds = heading_ref[scenes, :count], speed_ref[scenes, :count]

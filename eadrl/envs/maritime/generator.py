@@ -335,8 +335,7 @@ class EncounterGenerator:
             for _ in range(cfg.max_attempts):
                 pair_kind = first if number == 1 and first is not None else _choice(rng, _PAIR_KINDS)
                 try:
-                    time_s, target = self._draw_target(rng, ego, pair_kind, kind if adverse else None)
-                    self._check_compatible(target, ego, targets)
+                    time_s, target = self._draw_target(rng, ego, pair_kind, kind if adverse else None, targets)
                     break
                 except _Rejected:
                     continue
@@ -365,12 +364,20 @@ class EncounterGenerator:
         )
 
     def _draw_target(
-        self, rng: np.random.Generator, ego: _Track, pair_kind: str, adverse_kind: str | None
+        self, rng: np.random.Generator, ego: _Track, pair_kind: str, adverse_kind: str | None, placed: list[_Track]
     ) -> tuple[float, _Track]:
-        """(conflict time [s], target) of one target; ``adverse_kind`` makes it the adverse vessel."""
+        """(conflict time [s], target) of one target compatible with the ego and the ``placed`` targets;
+        ``adverse_kind`` makes it the adverse vessel.
+
+        Most draws fail the compatibility check, so it comes before the set-A classification of a target that is not
+        turning suddenly (neither check draws: the draws and the outcome are those of the other order).
+        """
         time_s = _uniform(rng, self.config.time_to_conflict_range_s)
         sudden = adverse_kind == "sudden_course_change"
         target = self._place_target(rng, ego, pair_kind, time_s, sudden)
+        if not sudden:
+            self._check_compatible(target, ego, placed)
+            self._check_classified(ego, target, pair_kind)
         if adverse_kind == "ignores_colregs":
             target.colregs_compliant = False
             target.label += ", ignores COLREGs"
@@ -379,10 +386,11 @@ class EncounterGenerator:
             target.manoeuvres = (turn,)
             target.colregs_compliant = False
             target.label += f", turns {math.degrees(turn.heading_change_rad):+.0f} deg at t={turn.time_s:.0f} s"
+            self._check_compatible(target, ego, placed)
         return time_s, target
 
     def _place_target(self, rng: np.random.Generator, ego: _Track, pair_kind: str, time_s: float, sudden: bool) -> _Track:
-        """Trace a target back from where it is at the conflict time ``time_s``; reject unclassifiable draws."""
+        """Trace a target back from where it is at the conflict time ``time_s`` (unchecked)."""
         cfg = self.config
         if pair_kind == "slow_on_path":
             intersection_deg, speed = 0.0, _uniform(rng, cfg.slow_vessel_speed_range_m_s)
@@ -398,16 +406,6 @@ class EncounterGenerator:
         normal = np.array([-relative[1], relative[0]]) / float(np.hypot(*relative))
         at_conflict = ego.position_m(time_s) + miss_m * normal
         start_m = at_conflict - velocity * time_s
-        if not sudden:
-            own = (ego.start_m, ego.course_rad, ego.speed_m_s)
-            other = (start_m, course, speed)
-            if pair_kind == "overtaken":
-                matches = _set_a_matches("overtaking", other, own, cfg.classification_margin_deg)
-            else:
-                set_a_kind = "overtaking" if pair_kind == "slow_on_path" else pair_kind
-                matches = _set_a_matches(set_a_kind, own, other, cfg.classification_margin_deg)
-            if not matches:
-                raise _Rejected
         target = _Track(name="", start_m=start_m, course_rad=course, speed_m_s=speed)
         target.velocity_m_s = velocity  # what the property gives (speed times the heading vector)
         target.label = (
@@ -415,6 +413,18 @@ class EncounterGenerator:
             f"nominal CPA {abs(miss_m):.0f} m at t={time_s:.0f} s"
         )
         return target
+
+    def _check_classified(self, ego: _Track, target: _Track, pair_kind: str) -> None:
+        """Reject a target whose set-A situation with the ego at the start is not ``pair_kind``."""
+        margin_deg = self.config.classification_margin_deg
+        own = (ego.start_m, ego.course_rad, ego.speed_m_s)
+        other = (target.start_m, target.course_rad, target.speed_m_s)
+        if pair_kind == "overtaken":
+            matches = _set_a_matches("overtaking", other, own, margin_deg)
+        else:
+            matches = _set_a_matches("overtaking" if pair_kind == "slow_on_path" else pair_kind, own, other, margin_deg)
+        if not matches:
+            raise _Rejected
 
     def _sudden_turn(self, rng: np.random.Generator, ego: _Track, target: _Track, conflict_time_s: float) -> Manoeuvre:
         """A turn, shortly before the nominal CPA, onto a collision course with the ego's straight-line motion."""

@@ -292,18 +292,24 @@ class Scenario:
         """
         if controlled == "first":
             vessels = tuple(
-                dataclasses.replace(vessel, role="controlled", colregs_compliant=True, manoeuvres=(), track=None)
+                _as_controlled(vessel)
                 if index == 0
                 else vessel
-                if vessel.role == "replayed"
+                if vessel.role in ("replayed", "scripted")
                 else dataclasses.replace(vessel, role="scripted")
                 for index, vessel in enumerate(self.vessels)
             )
         elif controlled == "all":
-            vessels = tuple(
-                dataclasses.replace(vessel, role="controlled", colregs_compliant=True, manoeuvres=(), track=None)
-                for vessel in self.vessels
-            )
+            vessels = tuple(_as_controlled(vessel) for vessel in self.vessels)
         else:
             raise ValueError(f"with_roles: controlled: expected 'first' or 'all', got {controlled!r}")
+        if all(new is old for new, old in zip(vessels, self.vessels, strict=True)):
+            return self  # frozen: the same roles give an equal scenario
         return dataclasses.replace(self, vessels=vessels)
+
+
+def _as_controlled(vessel: VesselSpec) -> VesselSpec:
+    """``vessel`` as a controlled vessel: COLREGs-compliant, no manoeuvres, no track (the same object if it is one)."""
+    if vessel.role == "controlled" and vessel.colregs_compliant and vessel.manoeuvres == () and vessel.track is None:
+        return vessel
+    return dataclasses.replace(vessel, role="controlled", colregs_compliant=True, manoeuvres=(), track=None)

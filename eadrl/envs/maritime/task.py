@@ -64,10 +64,11 @@ from eadrl.envs.maritime.colregs import (
     ColregsThresholds,
     Encounter,
     Role,
-    classify_encounters_compiled,
     classify_encounters_of,
+    sense_compiled,
+    sense_operands,
 )
-from eadrl.envs.maritime.compiled import KERNELS, step_terms, use_compiled
+from eadrl.envs.maritime.compiled import KERNELS, step_terms, trace_values, use_compiled
 from eadrl.envs.maritime.compiled import observe as observe_compiled
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics
@@ -76,9 +77,7 @@ from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.guidance import PathErrors, WaypointPaths
 from eadrl.envs.maritime.imazu import IMAZU_CASE_IDS, imazu_scenario
 from eadrl.envs.maritime.risk import (
-    PairwiseRisk,
     domain_coefficients,
-    pairwise_risk_compiled,
     pairwise_risk_of,
     vessel_arrays,
 )
@@ -334,8 +333,6 @@ class MaritimeTask(NavigationTask):
         self._colregs_settings = cfg.colregs_settings()
         #: whether the dynamics and the pairwise risk run the compiled kernels (``config.kernels``, numba installed)
         self.compiled = use_compiled(cfg.kernels)
-        self._pairwise_risk = pairwise_risk_compiled if self.compiled else pairwise_risk_of
-        self._classify = classify_encounters_compiled if self.compiled else classify_encounters_of
         self.fixed_scenario = scenario
         self._cases = scenario_cases(cfg.scenario)
         self._n_controlled = self._count_controlled()
@@ -555,6 +552,8 @@ class MaritimeTask(NavigationTask):
         # Without land the land distance is the range cap at every step (the observation copies it).
         self.land_distance_m = np.full(n, cfg.observation_range_m)
         self._domain = domain_coefficients(self.length_m, self.beam_m)
+        if self.compiled:
+            self._sense_operands = sense_operands(self._domain, cfg.risk_distance_m)
         self.colregs = ColregsMonitor(n, **self._colregs_settings, compiled=self.compiled)
         self.colregs.reset(heading0, self.cruise_m_s)
         self.alive = np.ones(n, dtype=bool)  # vessels in the scene
@@ -654,9 +653,18 @@ class MaritimeTask(NavigationTask):
         state = dyn.state
         position, heading = state[:, 0:2], state[:, 2]
         self.errors: PathErrors = self.paths.update(position)
+        if self.compiled:  # one kernel call: the risk, the encounters and the masks
+            self.risk, self.encounters = sense_compiled(state, dyn.velocity_ned_m_s, self.alive, self._sense_operands)
+        else:
+            self._sense_numpy(position, heading)
+        if self.land is not None:
+            self.land_distance_m = self.land.distance_m(position, max_distance_m=self.config.observation_range_m)
+
+    def _sense_numpy(self, position: NDArray[np.float64], heading: NDArray[np.float64]) -> None:
+        """The pairwise risk and the COLREGs encounters by the numpy kernels (dead vessels masked)."""
         # The validated entry points (pairwise_risk, classify_encounters) check what the task builds right.
-        positions_and_velocities = vessel_arrays(position, dyn.velocity_ned_m_s)
-        risk = self._pairwise_risk(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
+        positions_and_velocities = vessel_arrays(position, self.dynamics.velocity_ned_m_s)
+        risk = pairwise_risk_of(positions_and_velocities, heading, self._domain, self.config.risk_distance_m)
         everyone = self.alive.all()
         if not everyone:
             dead = ~self.alive
@@ -666,12 +674,10 @@ class MaritimeTask(NavigationTask):
                 collision_risk=np.where(gone, 0.0, risk.collision_risk),
                 in_domain=risk.in_domain & ~gone,
             )
-        self.risk: PairwiseRisk = risk
-        self.encounters = self._classify(positions_and_velocities, heading, risk)
+        self.risk = risk
+        self.encounters = classify_encounters_of(positions_and_velocities, heading, risk)
         if not everyone:
             self.encounters[gone] = int(Encounter.NONE)
-        if self.land is not None:
-            self.land_distance_m = self.land.distance_m(position, max_distance_m=self.config.observation_range_m)
 
     def step(self, actions: NDArray[np.float64], active: NDArray[np.bool_]) -> None:
         cfg, dyn = self.config, self.dynamics
@@ -993,6 +999,15 @@ class MaritimeTask(NavigationTask):
     def trace_rows(self) -> list[dict[str, float | int | str]]:
         dyn, errors, ctrl, risk = self.dynamics, self.errors, self.controlled, self.risk
         values = np.empty((len(ctrl), len(self._TRACE_FIELDS)))
+        if self.compiled:
+            own_fields = (
+                dyn.state, dyn.speed_m_s, dyn.rudder_rad, dyn.thrust_n, errors.cross_track_m, errors.path_angle_rad,
+                errors.distance_to_goal_m,
+            )  # fmt: skip
+            trace_values(
+                own_fields, (risk.distance_m, risk.domain_radius_m, risk.collision_risk), self.last_action, ctrl, values
+            )
+            return self._rows(values)
         values[:, 0:6] = dyn.state[ctrl]
         values[:, 6] = dyn.speed_m_s[ctrl]
         values[:, 7] = dyn.rudder_rad[ctrl]
@@ -1009,6 +1024,10 @@ class MaritimeTask(NavigationTask):
             axis=1, initial=0.0, out=values[:, 14]
         )
         values[:, 15:17] = self.last_action
+        return self._rows(values)
+
+    def _rows(self, values: NDArray[np.float64]) -> list[dict[str, float | int | str]]:
+        """The trace rows of the step from the agents' (A, 17) ``_TRACE_FIELDS`` values."""
         keys, step, time_s = self._TRACE_KEYS, self.step_index, self.time_s
         return [
             dict(zip(keys, (step, time_s, name, *row), strict=True))

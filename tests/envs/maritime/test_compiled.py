@@ -28,6 +28,8 @@ from eadrl.envs.maritime.colregs import (
     StackedColregsMonitor,
     classify_encounters_compiled,
     classify_encounters_of,
+    sense_compiled,
+    sense_operands,
 )
 from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
@@ -76,7 +78,7 @@ def test_compiled_fleet_follows_the_numpy_fleet() -> None:
         for fleet in fleets:
             fleet.advance(heading, speed, 5.0, active=active)
     numpy_fleet, compiled_fleet = fleets
-    for name in ("state", "thrust_n", "rudder_rad", "velocity_ned_m_s"):
+    for name in ("state", "thrust_n", "rudder_rad", "velocity_ned_m_s", "speed_m_s"):  # over ground: from the kernel
         np.testing.assert_allclose(getattr(compiled_fleet, name), getattr(numpy_fleet, name), **TOLERANCE, err_msg=name)
     np.testing.assert_allclose(compiled_fleet.autopilot.integrators, numpy_fleet.autopilot.integrators, **TOLERANCE)
 
@@ -166,6 +168,47 @@ def test_compiled_encounter_classification_matches_numpy(n_scenes: int | None) -
         assert np.array_equal(got, expected)
         found.update(np.unique(expected).tolist())
     assert found == set(range(6))  # every kind of encounter (and none)
+
+
+@needs_numba
+@pytest.mark.parametrize("n_scenes", [None, 4])
+def test_compiled_sense_matches_numpy_risk_and_encounters_with_vessels_gone(n_scenes: int | None) -> None:
+    rng = np.random.default_rng(8)
+    n = 7
+    shape = (n,) if n_scenes is None else (n_scenes, n)
+    length = rng.uniform(50, 120, n)
+    bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
+    domain = (bow, ahead_starboard, astern_port) if n_scenes is None else (bow, ahead_starboard[:, None], astern_port[:, None])
+    found: set[int] = set()
+    for trial in range(40):
+        state = np.zeros((*shape, 6))
+        state[..., :2], state[..., 2] = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-3, 3, shape)
+        velocity = rng.uniform(-6, 6, (*shape, 2))
+        alive = rng.random(shape) > 0.2 if trial % 2 else np.ones(shape, dtype=bool)
+        position, heading = state[..., :2], state[..., 2]
+        if n_scenes is None:
+            operands = vessel_arrays(position, velocity)
+        else:
+            operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
+        reference = pairwise_risk_of(operands, heading, domain)
+        gone = ~alive[..., :, None] | ~alive[..., None, :]
+        reference = reference._replace(
+            distance_m=np.where(gone, np.inf, reference.distance_m),
+            collision_risk=np.where(gone, 0.0, reference.collision_risk),
+            in_domain=reference.in_domain & ~gone,
+        )
+        expected = classify_encounters_of(operands, heading, reference)
+        expected[gone] = 0
+        risk, encounters = sense_compiled(state, velocity, alive, sense_operands(domain, 3704.0))
+        for name, want, got in zip(reference._fields, reference, risk, strict=True):
+            assert got.shape == want.shape and got.dtype == want.dtype, name
+            np.testing.assert_allclose(got, want, **TOLERANCE, err_msg=name)
+        assert encounters.shape == expected.shape and encounters.dtype == expected.dtype
+        assert np.array_equal(encounters, expected)
+        found.update(np.unique(expected).tolist())
+    assert found == set(range(6))  # every kind of encounter (and none)
+    with pytest.raises(ValueError, match="risk_distance_m"):
+        sense_operands(domain, 0.0)
 
 
 def _monitor_state(monitor: ColregsMonitor) -> dict[str, Any]:
