@@ -298,4 +298,4 @@ def test_sea_env_step_raises_only_documented_errors(sea_env: Any, actions: list[
         observation, reward, terminated, truncated, _ = sea_env.step(array)
         assert np.isfinite(observation).all() and np.all(np.abs(observation) <= 1.0) and math.isfinite(reward)
         if terminated or truncated:
-            sea_env.reset(seed=int(abs(array[0]) * 1e6))
+            sea_env.reset(seed=int(min(abs(array[0]), 1.0) * 1e6))  # actions beyond 1 act as 1 (and may overflow)
