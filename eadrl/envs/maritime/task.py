@@ -211,8 +211,9 @@ class MaritimeConfig(EnvConfig):
     )
     kernels: str = setting(
         "numpy",
-        "how the vessel dynamics are stepped: 'numpy' (fused matrix products, the recorded reference) or 'numba' "
-        "(compiled kernels, the fast extra; agree with numpy up to rounding; numpy with a warning without numba)",
+        "how the sea step is computed: 'numpy' (the recorded reference) or 'numba' (compiled kernels for the "
+        "dynamics, guidance, sensing, COLREGs monitor, reward terms, observation and trace; the fast extra; agree "
+        "with numpy up to rounding; numpy with a warning without numba)",
     )
 
     def __post_init__(self) -> None:
@@ -331,7 +332,7 @@ class MaritimeTask(NavigationTask):
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()
-        #: whether the dynamics and the pairwise risk run the compiled kernels (``config.kernels``, numba installed)
+        #: whether the step runs the compiled kernels (``config.kernels`` "numba", numba installed)
         self.compiled = use_compiled(cfg.kernels)
         self.fixed_scenario = scenario
         self._cases = scenario_cases(cfg.scenario)
