@@ -151,6 +151,7 @@ class BatchedMaritimeTask:
             s, n, self.model, config.autopilot_gains(), config.integration_step_s, compiled=template.compiled
         )
         self._compiled = template.compiled
+        self._thresholds = template.colregs_thresholds
         self.paths = StackedPaths(s, n, compiled=template.compiled)
         self.colregs = StackedColregsMonitor(s, n, **config.colregs_settings(), compiled=template.compiled)
         bow, inv_ahead_starboard, inv_astern_port = domain_coefficients(
@@ -158,7 +159,7 @@ class BatchedMaritimeTask:
         )
         self._domain = (bow, inv_ahead_starboard[:, None], inv_astern_port[:, None])  # the same for every scene
         if template.compiled:
-            self._sense_operands = sense_operands(self._domain, config.risk_distance_m)
+            self._sense_operands = sense_operands(self._domain, config.risk_distance_m, template.colregs_thresholds)
         self._pairs = np.triu_indices(n, 1)
         self._touch_distance_m = self.model.length_m  # half the summed lengths of two default vessels
         self._exists = np.zeros((s, n), dtype=bool)  # real vessels (the others pad the scene)
@@ -353,7 +354,7 @@ class BatchedMaritimeTask:
             collision_risk=np.where(gone, 0.0, risk.collision_risk),
             in_domain=risk.in_domain & ~gone,
         )
-        self.encounters = classify_encounters_of(positions_and_velocities, heading, self.risk)
+        self.encounters = classify_encounters_of(positions_and_velocities, heading, self.risk, self._thresholds)
         self.encounters[gone] = _NONE
 
     def _collided(self) -> NDArray[np.bool_]:

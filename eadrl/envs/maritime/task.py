@@ -332,6 +332,8 @@ class MaritimeTask(NavigationTask):
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()
+        #: the encounter sectors of the classification (``colregs.thresholds``), as the monitor's
+        self.colregs_thresholds: ColregsThresholds = self._colregs_settings.get("thresholds", ColregsThresholds())
         #: whether the step runs the compiled kernels (``config.kernels`` "numba", numba installed)
         self.compiled = use_compiled(cfg.kernels)
         self.fixed_scenario = scenario
@@ -554,7 +556,7 @@ class MaritimeTask(NavigationTask):
         self.land_distance_m = np.full(n, cfg.observation_range_m)
         self._domain = domain_coefficients(self.length_m, self.beam_m)
         if self.compiled:
-            self._sense_operands = sense_operands(self._domain, cfg.risk_distance_m)
+            self._sense_operands = sense_operands(self._domain, cfg.risk_distance_m, self.colregs_thresholds)
         self.colregs = ColregsMonitor(n, **self._colregs_settings, compiled=self.compiled)
         self.colregs.reset(heading0, self.cruise_m_s)
         self.alive = np.ones(n, dtype=bool)  # vessels in the scene
@@ -676,7 +678,7 @@ class MaritimeTask(NavigationTask):
                 in_domain=risk.in_domain & ~gone,
             )
         self.risk = risk
-        self.encounters = classify_encounters_of(positions_and_velocities, heading, risk)
+        self.encounters = classify_encounters_of(positions_and_velocities, heading, risk, self.colregs_thresholds)
         if not everyone:
             self.encounters[gone] = int(Encounter.NONE)
 

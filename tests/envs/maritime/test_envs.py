@@ -459,3 +459,47 @@ def test_recorded_track_rejects_bad_samples() -> None:
         RecordedTrack(np.array([0.0, 1.0]), np.zeros((3, 2)), np.zeros(2), np.zeros(2))
     with pytest.raises(ValueError, match="required for, and only for, role 'replayed'"):
         VesselSpec("x", np.array([[0.0, 0.0], [1.0, 0.0]]), 5.0, role="replayed")
+
+
+NARROW_HEAD_ON = {"colregs": {"thresholds": {"head_on_course_diff_deg": 1.0, "head_on_bearing_deg": 1.0}}}
+
+
+@pytest.mark.parametrize("kernels", ["numpy", "numba"])
+def test_configured_colregs_thresholds_classify_the_encounters(kernels: str) -> None:
+    """Imazu case 1 is head-on; with a head-on window of 1 deg the target becomes a crossing once the courses
+    differ from reciprocal by more (the thresholds were given to the monitor only, the classification kept the
+    defaults)."""
+    from eadrl.envs.maritime import compiled
+    from eadrl.envs.maritime.colregs import Encounter
+
+    if kernels == "numba" and not compiled.AVAILABLE:
+        pytest.skip("numba is not installed")
+    seen = {}
+    for name, config in (("default", {}), ("narrow", NARROW_HEAD_ON)):
+        env = gym.make("eadrl/SeaImazu-v0", config={"scenario": "imazu-1", "kernels": kernels, **config}).unwrapped
+        env.reset(seed=0)
+        found: set[int] = set()
+        for _ in range(40):
+            env.step(np.zeros(2))
+            found |= set(np.unique(env.task.encounters).tolist())
+        seen[name] = found
+    crossing = {int(Encounter.CROSSING_GIVE_WAY), int(Encounter.CROSSING_STAND_ON)}
+    assert int(Encounter.HEAD_ON) in seen["default"] and not seen["default"] & crossing
+    assert seen["narrow"] & crossing
+
+
+def test_batched_env_classifies_with_the_configured_thresholds() -> None:
+    from eadrl.envs.maritime.batched import BatchedSeaEnv
+
+    config = {"scenario": "imazu-1", **NARROW_HEAD_ON}
+    batched = BatchedSeaEnv(2, "eadrl/SeaImazu-v0", config=config)
+    batched.reset(seed=[0, 1])
+    singles = [gym.make("eadrl/SeaImazu-v0", config=config).unwrapped for _ in range(2)]
+    for seed, env in enumerate(singles):
+        env.reset(seed=seed)
+    for _ in range(40):
+        batched.step(np.zeros((2, 2)))
+        for scene, env in enumerate(singles):
+            env.step(np.zeros(2))
+            n = env.task.n_vessels
+            assert np.array_equal(batched.task.encounters[scene, :n, :n], env.task.encounters)
