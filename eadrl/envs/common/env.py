@@ -176,7 +176,9 @@ class NavigationEnv(_TaskEnv):
         actions = validate_actions(action, self._action_shape)[None, :]
         rewards, _, outcomes = self._step_task(actions)
         reason, reward = outcomes[0], float(rewards[0])
-        info: dict[str, Any] = {"reward_terms": self._terms(0), "trace": {**self.task.trace_rows()[0], "reward": reward}}
+        trace = self.task.trace_rows()[0]
+        trace["reward"] = reward
+        info: dict[str, Any] = {"reward_terms": self._terms(0), "trace": trace}
         if reason is not None:
             info["termination_reason"] = reason
             info["episode_metrics"] = self.book.metrics(self.task, 0)

@@ -104,10 +104,9 @@ class ParallelNavigationEnv(ParallelEnv):
             out_rew[name] = reward_values[i]
             out_term[name] = reason is not None and reason not in TRUNCATION_REASONS
             out_trunc[name] = reason in TRUNCATION_REASONS
-            info: dict[str, Any] = {
-                "reward_terms": dict(zip(term_names, term_rows[i], strict=True)),
-                "trace": {**rows[i], "reward": reward_values[i]},
-            }
+            trace = rows[i]
+            trace["reward"] = reward_values[i]
+            info: dict[str, Any] = {"reward_terms": dict(zip(term_names, term_rows[i], strict=True)), "trace": trace}
             if reason is not None:
                 info["termination_reason"] = reason
                 info["episode_metrics"] = self.book.metrics(self.task, i)

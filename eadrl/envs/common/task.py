@@ -92,7 +92,8 @@ class NavigationTask(ABC):
 
     @abstractmethod
     def trace_rows(self) -> list[dict[str, float | int | str]]:
-        """Per agent: the per-step trace row (columns of :data:`eadrl.envs.common.trace.STEP_COLUMNS` and more)."""
+        """Per agent: the per-step trace row (columns of :data:`eadrl.envs.common.trace.STEP_COLUMNS` and more), new
+        dicts at every call (the envs add the reward to them)."""
 
     @abstractmethod
     def episode_metrics(self, agent: int) -> dict[str, float | int | str]:
