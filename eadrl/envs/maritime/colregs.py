@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from eadrl.envs.maritime.compiled import monitor_step, require_numba
 from eadrl.envs.maritime.geometry import wrap_angle_rad
 from eadrl.envs.maritime.risk import PairwiseRisk, _vessel_arrays
-from eadrl.envs.maritime.risk import _kernel_constants as _risk_kernel_constants
+from eadrl.envs.maritime.risk import kernel_constants as risk_kernel_constants
 
 
 class Encounter(IntEnum):
@@ -285,40 +285,6 @@ def classify_encounters_of(
     return encounter
 
 
-def classify_encounters_compiled(
-    positions_and_velocities: NDArray[np.complex128],
-    heading_rad: NDArray[np.float64],
-    risk: PairwiseRisk,
-    thresholds: ColregsThresholds = ColregsThresholds(),
-) -> NDArray[np.int64]:
-    """:func:`classify_encounters_of` computed pair by pair by the compiled kernel (needs numba): the same encounters
-    up to rounding at the sector boundaries (:mod:`eadrl.envs.maritime.compiled`).
-
-    :param positions_and_velocities: (2, ..., N) complex from :func:`~eadrl.envs.maritime.risk.vessel_arrays`
-    :param heading_rad: (..., N) float headings [rad]
-    :param risk: the scenes' pairwise risk, (..., N, N) fields
-    :param thresholds: sector limits and gate
-    :return: (..., N, N) int array of :class:`Encounter` values
-    """
-    from eadrl.envs.maritime.compiled import classify_encounters as kernel
-
-    max_tcpa, max_dcpa, close_range = thresholds._operands[:3]
-    tcpa = risk.tcpa_s
-    gate = (tcpa > _ZERO) & (((tcpa <= max_tcpa) & (risk.dcpa_m <= max_dcpa)) | (risk.distance_m <= close_range))
-    shape = heading_rad.shape
-    n = shape[-1]
-    out = np.empty((*shape, n), dtype=np.int64)
-    kernel(
-        positions_and_velocities.reshape(2, -1, n),
-        heading_rad.reshape(-1, n),
-        gate.reshape(-1, n, n),
-        _kernel_constants(thresholds),
-        _STAND_ON_MIRROR,
-        out.reshape(-1, n, n),
-    )
-    return out
-
-
 #: the constant operands of :func:`sense_compiled` (:func:`sense_operands`)
 SenseOperands = tuple[
     tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
@@ -352,7 +318,7 @@ def sense_operands(
         inv_astern_port.reshape(2, -1, n, n, 2),
     )
     return (
-        kernel_domain, _risk_kernel_constants(risk_distance_m), _gate_constants(thresholds), _kernel_constants(thresholds),
+        kernel_domain, risk_kernel_constants(risk_distance_m), _gate_constants(thresholds), _kernel_constants(thresholds),
         _STAND_ON_MIRROR,
     )  # fmt: skip
 
@@ -360,9 +326,9 @@ def sense_operands(
 def sense_compiled(
     state: NDArray[np.float64], velocity_m_s: NDArray[np.float64], alive: NDArray[np.bool_], operands: SenseOperands
 ) -> tuple[PairwiseRisk, NDArray[np.int64]]:
-    """:func:`~eadrl.envs.maritime.risk.pairwise_risk_compiled` and :func:`classify_encounters_compiled` in one call
-    of the compiled kernel (needs numba), the pairs with a vessel not ``alive`` masked: infinitely far, no risk, not
-    in the domain, no encounter.
+    """:func:`~eadrl.envs.maritime.risk.pairwise_risk_of` and :func:`classify_encounters_of` in one call of the
+    compiled kernel (needs numba; the same fields up to rounding, :mod:`eadrl.envs.maritime.compiled`), the pairs with
+    a vessel not ``alive`` masked: infinitely far, no risk, not in the domain, no encounter.
 
     :param state: (..., N, 6) vessel states [m, rad, m/s, rad/s]
     :param velocity_m_s: (..., N, 2) velocities over ground (north, east) [m/s]

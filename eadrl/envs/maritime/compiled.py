@@ -211,10 +211,10 @@ def warm_up() -> float:
     """
     if not AVAILABLE:
         raise RuntimeError("the compiled kernels need numba (pip install 'eadrl[fast]')")
-    from eadrl.envs.maritime.colregs import classify_encounters_compiled
+    from eadrl.envs.maritime.colregs import sense_compiled, sense_operands
     from eadrl.envs.maritime.dynamics import FleetDynamics
     from eadrl.envs.maritime.envs import SeaEncounterEnv
-    from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_compiled, vessel_arrays
+    from eadrl.envs.maritime.risk import domain_coefficients
     from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
 
     start = time.perf_counter()
@@ -222,9 +222,8 @@ def warm_up() -> float:
     fleet.reset(np.array([[0.0, 0.0, 0.0, 5.0, 0.0, 0.0], [1000.0, 0.0, math.pi, 5.0, 0.0, 0.0]]))
     fleet.advance(np.array([0.1, 0.0]), np.array([5.0, 5.0]), 1.0)
     length = np.full(2, SUPPLY_VESSEL.length_m)
-    operands = vessel_arrays(fleet.state[:, :2], fleet.velocity_ned_m_s)
-    risk = pairwise_risk_compiled(operands, fleet.state[:, 2], domain_coefficients(length, np.full(2, SUPPLY_VESSEL.beam_m)))
-    classify_encounters_compiled(operands, fleet.state[:, 2], risk)
+    domain = domain_coefficients(length, np.full(2, SUPPLY_VESSEL.beam_m))
+    sense_compiled(fleet.state, fleet.velocity_ned_m_s, np.ones(2, dtype=bool), sense_operands(domain, 3704.0))
     env = SeaEncounterEnv(config={"kernels": "numba"})
     env.reset(seed=0)  # the guidance, the monitor and the observation
     env.step(np.zeros(env.action_space.shape, dtype=np.float32))  # the reward terms
@@ -389,7 +388,7 @@ def sense(
     encounters: NDArray[np.int64],
 ) -> None:
     """The pairwise risk and the COLREGs encounters of S scenes in one call (:func:`pairwise_risk`, then
-    :func:`classify_encounters` gated as :func:`eadrl.envs.maritime.colregs.classify_encounters_compiled` gates it),
+    :func:`classify_encounters` gated as :func:`eadrl.envs.maritime.colregs.classify_encounters_of` gates it),
     the pairs with a vessel gone masked as :meth:`eadrl.envs.maritime.task.MaritimeTask._sense` masks them (infinitely
     far, no risk, not in the domain, no encounter).
 

@@ -365,8 +365,9 @@ def pairwise_risk_of(
 
 
 @functools.lru_cache(maxsize=8)
-def _kernel_constants(risk_distance_m: float) -> NDArray[np.float64]:
-    """The constants of the compiled risk kernel for a d_R (:func:`eadrl.envs.maritime.compiled.pairwise_risk`)."""
+def kernel_constants(risk_distance_m: float) -> NDArray[np.float64]:
+    """The constants of the compiled risk kernel for a d_R (:func:`eadrl.envs.maritime.compiled.pairwise_risk`, run
+    by :func:`eadrl.envs.maritime.colregs.sense_compiled`)."""
     constants = np.array(
         [
             MIN_REL_SPEED_SQ_M2_S2, _TINY, _BOW_CROSSING_DECAY_PER_RAD, 1.2, TCPA_WEIGHT_M_S, PAST_TCPA_WEIGHT_M_S,
@@ -375,40 +376,3 @@ def _kernel_constants(risk_distance_m: float) -> NDArray[np.float64]:
     )  # fmt: skip
     constants.flags.writeable = False
     return constants
-
-
-def pairwise_risk_compiled(
-    positions_and_velocities: NDArray[np.complex128],
-    heading_rad: NDArray[np.float64],
-    domain: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
-    risk_distance_m: float = DEFAULT_RISK_DISTANCE_M,
-) -> PairwiseRisk:
-    """:func:`pairwise_risk_of` computed pair by pair by the compiled kernel (needs numba): the same fields up to
-    rounding (:mod:`eadrl.envs.maritime.compiled`).
-
-    :param positions_and_velocities: (2, ..., N) complex from :func:`vessel_arrays`
-    :param heading_rad: (..., N) float headings [rad]
-    :param domain: :func:`domain_coefficients` of the N vessels, the same for every scene or one per scene
-    :param risk_distance_m: d_R [m], > 0
-    :return: :class:`PairwiseRisk` with (..., N, N) fields
-    """
-    from eadrl.envs.maritime.compiled import pairwise_risk as kernel
-
-    if not 0.0 < risk_distance_m < np.inf:
-        raise ValueError(f"risk_distance_m must be finite and > 0, got {risk_distance_m}")
-    shape = heading_rad.shape
-    n = shape[-1]
-    bow_m, inv_ahead_starboard, inv_astern_port = domain
-    out = np.empty((6, *shape, n))
-    in_domain = np.empty((*shape, n), dtype=bool)
-    kernel(
-        positions_and_velocities.reshape(2, -1, n),
-        heading_rad.reshape(-1, n),
-        bow_m.reshape(-1, n),
-        (inv_ahead_starboard.reshape(2, -1, n, n, 2), inv_astern_port.reshape(2, -1, n, n, 2)),
-        _kernel_constants(risk_distance_m),
-        out.reshape(6, -1, n, n),
-        in_domain.reshape(-1, n, n),
-    )
-    distance, bearing, dcpa, tcpa, radius, risk = out
-    return PairwiseRisk(distance, bearing, dcpa, tcpa, radius, in_domain, risk)

@@ -26,7 +26,6 @@ from eadrl.envs.maritime.autopilot import HeadingSpeedAutopilot
 from eadrl.envs.maritime.colregs import (
     ColregsMonitor,
     StackedColregsMonitor,
-    classify_encounters_compiled,
     classify_encounters_of,
     sense_compiled,
     sense_operands,
@@ -35,7 +34,7 @@ from eadrl.envs.maritime.drift import Drift
 from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
 from eadrl.envs.maritime.guidance import StackedPaths, WaypointPaths
-from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_compiled, pairwise_risk_of, vessel_arrays
+from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_of, vessel_arrays
 from eadrl.envs.maritime.task import MaritimeConfig
 from eadrl.envs.maritime.vessel import SUPPLY_VESSEL
 from tests.envs.maritime.test_batched import ADVERSE_WITH_CURRENT, _compare_rollouts, _fleet, bits
@@ -116,61 +115,6 @@ def test_compiled_stack_advances_each_scene_exactly_as_its_own_compiled_fleet() 
 
 
 @needs_numba
-@pytest.mark.parametrize("n_scenes", [None, 3])
-def test_compiled_pairwise_risk_matches_numpy(n_scenes: int | None) -> None:
-    rng = np.random.default_rng(5)
-    n = 6
-    shape = (n,) if n_scenes is None else (n_scenes, n)
-    position, velocity = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-6, 6, (*shape, 2))
-    velocity[..., 2, :] = velocity[..., 1, :]  # a pair without relative motion
-    position[..., 4, :] = position[..., 3, :] + 10.0  # a pair inside each other's domain
-    heading = rng.uniform(-3, 3, shape)
-    length = rng.uniform(50, 120, n)
-    if n_scenes is None:
-        operands = vessel_arrays(position, velocity)
-        domain = domain_coefficients(length, length / 5)
-    else:
-        operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
-        bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
-        domain = (bow, ahead_starboard[:, None], astern_port[:, None])
-    reference = pairwise_risk_of(operands, heading, domain)
-    fast = pairwise_risk_compiled(operands, heading, domain)
-    for name, expected, got in zip(reference._fields, reference, fast, strict=True):
-        assert got.shape == expected.shape and got.dtype == expected.dtype, name
-        np.testing.assert_allclose(got, expected, **TOLERANCE, err_msg=name)
-    assert fast.in_domain.any() and (fast.collision_risk == 1.0).any()
-    with pytest.raises(ValueError, match="risk_distance_m"):
-        pairwise_risk_compiled(operands, heading, domain, risk_distance_m=0.0)
-
-
-@needs_numba
-@pytest.mark.parametrize("n_scenes", [None, 4])
-def test_compiled_encounter_classification_matches_numpy(n_scenes: int | None) -> None:
-    rng = np.random.default_rng(6)
-    n = 7
-    shape = (n,) if n_scenes is None else (n_scenes, n)
-    length = np.full(n, 70.0)
-    bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
-    domain = (bow, ahead_starboard, astern_port) if n_scenes is None else (bow, ahead_starboard[:, None], astern_port[:, None])
-    found: set[int] = set()
-    for _ in range(40):
-        position, velocity = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-6, 6, (*shape, 2))
-        velocity[..., 0, :] = 0.1  # nearly stopped: the heading stands in for the course
-        heading = rng.uniform(-3, 3, shape)
-        if n_scenes is None:
-            operands = vessel_arrays(position, velocity)
-        else:
-            operands = np.stack([vessel_arrays(position[s], velocity[s]) for s in range(n_scenes)], axis=1)
-        risk = pairwise_risk_of(operands, heading, domain)
-        expected = classify_encounters_of(operands, heading, risk)
-        got = classify_encounters_compiled(operands, heading, risk)
-        assert got.shape == expected.shape and got.dtype == expected.dtype
-        assert np.array_equal(got, expected)
-        found.update(np.unique(expected).tolist())
-    assert found == set(range(6))  # every kind of encounter (and none)
-
-
-@needs_numba
 @pytest.mark.parametrize("n_scenes", [None, 4])
 def test_compiled_sense_matches_numpy_risk_and_encounters_with_vessels_gone(n_scenes: int | None) -> None:
     rng = np.random.default_rng(8)
@@ -180,10 +124,15 @@ def test_compiled_sense_matches_numpy_risk_and_encounters_with_vessels_gone(n_sc
     bow, ahead_starboard, astern_port = domain_coefficients(length, length / 5)
     domain = (bow, ahead_starboard, astern_port) if n_scenes is None else (bow, ahead_starboard[:, None], astern_port[:, None])
     found: set[int] = set()
+    in_domain = certain = False
     for trial in range(40):
         state = np.zeros((*shape, 6))
         state[..., :2], state[..., 2] = rng.uniform(-3000, 3000, (*shape, 2)), rng.uniform(-3, 3, shape)
         velocity = rng.uniform(-6, 6, (*shape, 2))
+        if trial % 4 == 0:  # a pair without relative motion, a pair inside each other's domain, a ship nearly stopped
+            velocity[..., 2, :] = velocity[..., 1, :]
+            state[..., 4, :2] = state[..., 3, :2] + 10.0
+            velocity[..., 0, :] = 0.1
         alive = rng.random(shape) > 0.2 if trial % 2 else np.ones(shape, dtype=bool)
         position, heading = state[..., :2], state[..., 2]
         if n_scenes is None:
@@ -206,7 +155,10 @@ def test_compiled_sense_matches_numpy_risk_and_encounters_with_vessels_gone(n_sc
         assert encounters.shape == expected.shape and encounters.dtype == expected.dtype
         assert np.array_equal(encounters, expected)
         found.update(np.unique(expected).tolist())
+        in_domain |= bool(risk.in_domain.any())
+        certain |= bool((risk.collision_risk == 1.0).any())
     assert found == set(range(6))  # every kind of encounter (and none)
+    assert in_domain and certain
     with pytest.raises(ValueError, match="risk_distance_m"):
         sense_operands(domain, 0.0)
 
