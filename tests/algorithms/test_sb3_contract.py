@@ -13,6 +13,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from stable_baselines3.td3 import policies as td3_policies
 
 from eadrl.algorithms import DRL, EADRL, D2RLStyle
 
@@ -57,6 +58,8 @@ def test_overridden_hooks_keep_their_signatures() -> None:
         "progress_bar",
     ]
     assert params(BaseAlgorithm.predict) == ["self", "observation", "state", "episode_start", "deterministic"]
+    assert params(td3_policies.TD3Policy._predict) == ["self", "observation", "deterministic"]  # the deployed actor
+    assert params(td3_policies.TD3Policy.make_actor) == ["self", "features_extractor"]
     # our overrides take the same parameters
     for cls in (EADRL, D2RLStyle):
         for name in ("_sample_action", "_store_transition", "train", "learn", "load_replay_buffer"):
@@ -69,7 +72,7 @@ def test_overridden_hooks_keep_their_signatures() -> None:
 
 def test_td3_constructor_takes_every_keyword_drl_passes() -> None:
     td3 = set(params(TD3.__init__))
-    drl = set(params(DRL.__init__)) - {"exploration_noise_std"}
+    drl = set(params(DRL.__init__)) - {"exploration_noise_std", "deployed_actor_tau"}
     assert drl <= td3, drl - td3
     assert "_init_setup_model" in td3
 

@@ -6,6 +6,42 @@ Only flat Box observations are supported (the observed-behaviour classifier work
 
 from __future__ import annotations
 
-from stable_baselines3.td3.policies import MlpPolicy, TD3Policy
+from typing import Any
+
+from stable_baselines3.common.type_aliases import PyTorchObs
+from stable_baselines3.td3 import policies as td3_policies
+from stable_baselines3.td3.policies import Actor
+from torch import Tensor
 
 __all__ = ["MlpPolicy", "TD3Policy"]
+
+
+class TD3Policy(td3_policies.TD3Policy):
+    """TD3's policy, acting with :attr:`deployed_actor` when the algorithm keeps one.
+
+    The deployed actor is a running average of the actor's weights (DRL's ``deployed_actor_tau``); without it,
+    the default, the policy is SB3's own.
+    """
+
+    deployed_actor: Actor | None
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.deployed_actor = None
+
+    def add_deployed_actor(self) -> Actor:
+        """Give the policy a deployed actor, a frozen copy of the actor that acting uses from now on."""
+        deployed = self.make_actor(features_extractor=None)
+        deployed.load_state_dict(self.actor.state_dict())
+        deployed.requires_grad_(False)
+        deployed.set_training_mode(False)
+        self.deployed_actor = deployed
+        return deployed
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> Tensor:
+        actor = self.actor if self.deployed_actor is None else self.deployed_actor
+        return actor(observation)
+
+
+class MlpPolicy(TD3Policy):
+    """:class:`TD3Policy` with SB3's MLP feature extractor (SB3's ``MlpPolicy`` for TD3)."""

@@ -16,6 +16,7 @@ from stable_baselines3.common.noise import ActionNoise, NormalActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from stable_baselines3.td3.td3 import TD3
 
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
@@ -66,6 +67,10 @@ class DRL(TD3):
 
     :param exploration_noise_std: std of the Gaussian exploration noise on scaled actions, used when
         ``action_noise`` is None (0 disables it)
+    :param deployed_actor_tau: Polyak coefficient per gradient step of the deployed actor, a running average of the
+        actor's weights (Nikishin et al. 2018, "Improving stability in deep reinforcement learning with weight
+        averaging") that ``predict``, and so the rollouts and every evaluation, act with; 1 / tau gradient steps is
+        its time constant. 0, the default, acts with the actor itself, as TD3 does
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -86,6 +91,7 @@ class DRL(TD3):
         gradient_steps: int = 1,
         action_noise: ActionNoise | None = None,
         exploration_noise_std: float = 0.1,
+        deployed_actor_tau: float = 0.0,
         replay_buffer_class: type[ReplayBuffer] | None = ActiveTransitionReplayBuffer,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -129,7 +135,9 @@ class DRL(TD3):
             _init_setup_model=False,
         )
         check_finite("exploration_noise_std", exploration_noise_std, 0.0)
+        check_finite("deployed_actor_tau", deployed_actor_tau, 0.0, 1.0)
         self.exploration_noise_std = float(exploration_noise_std)
+        self.deployed_actor_tau = float(deployed_actor_tau)
         if _init_setup_model:
             self._setup_model()
 
@@ -141,6 +149,22 @@ class DRL(TD3):
             action_dim = get_action_dim(self.action_space)
             self.action_noise = NormalActionNoise(np.zeros(action_dim), np.full(action_dim, self.exploration_noise_std))
         super()._setup_model()
+        if self.deployed_actor_tau > 0:
+            self.policy.add_deployed_actor()
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """TD3's update (:meth:`_train_networks`), then the deployed actor's average over its gradient steps."""
+        self._train_networks(gradient_steps, batch_size)
+        deployed = self.policy.deployed_actor
+        if deployed is not None:
+            weight = 1.0 - (1.0 - self.deployed_actor_tau) ** gradient_steps
+            polyak_update(self.actor.parameters(), deployed.parameters(), weight)
+            statistics = get_parameters_by_name(self.actor, ["running_"])
+            polyak_update(statistics, get_parameters_by_name(deployed, ["running_"]), 1.0)
+
+    def _train_networks(self, gradient_steps: int, batch_size: int) -> None:
+        """The networks' update of one ``train`` call: TD3's."""
+        super().train(gradient_steps, batch_size)
 
     @classmethod
     def load(

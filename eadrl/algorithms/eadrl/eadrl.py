@@ -215,6 +215,7 @@ class EADRL(DRL):
         gradient_steps: int = 1,
         action_noise: ActionNoise | None = None,
         exploration_noise_std: float = 0.1,
+        deployed_actor_tau: float = 0.0,
         replay_buffer_class: type[ReplayBuffer] | None = ClassicBehaviourReplayBuffer,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -313,6 +314,7 @@ class EADRL(DRL):
             gradient_steps=gradient_steps,
             action_noise=action_noise,
             exploration_noise_std=exploration_noise_std,
+            deployed_actor_tau=deployed_actor_tau,
             replay_buffer_class=replay_buffer_class,
             replay_buffer_kwargs=replay_buffer_kwargs,
             optimize_memory_usage=optimize_memory_usage,
@@ -605,7 +607,7 @@ class EADRL(DRL):
         stage_one, stage_two = self.function_learning_classic_fraction, self.classic_mix_fraction
         return stage_one + (stage_two - stage_one) * self._handoff_progress()
 
-    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+    def _train_networks(self, gradient_steps: int, batch_size: int) -> None:
         assert self.classifier is not None
         pool = self.pool
         stage = self.stage
@@ -620,7 +622,7 @@ class EADRL(DRL):
         if self.function_learning_update == "classic" and release < 1.0:
             self._train_on_classic_actions(gradient_steps, batch_size, release)
         else:
-            super().train(gradient_steps, batch_size)
+            super()._train_networks(gradient_steps, batch_size)
         prefix = "function_learning" if stage == 1 else "optimisation_learning"
         critic_loss = float(self.logger.name_to_value["train/critic_loss"])
         self.logger.record_mean(f"{prefix}/critic_loss", critic_loss)
