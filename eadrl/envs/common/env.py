@@ -77,13 +77,20 @@ class EpisodeBook:
 
     def metrics(self, task: NavigationTask, agent: int) -> dict[str, Any]:
         """Episode metrics of ``agent``: the task's own plus return, length and outcome."""
+        return self._with_book(task, agent, task.episode_metrics(agent))
+
+    def all_metrics(self, task: NavigationTask) -> list[dict[str, Any]]:
+        """:meth:`metrics` of every agent (the task's :meth:`~NavigationTask.all_episode_metrics`)."""
+        return [self._with_book(task, agent, own) for agent, own in enumerate(task.all_episode_metrics())]
+
+    def _with_book(self, task: NavigationTask, agent: int, own: dict[str, Any]) -> dict[str, Any]:
         reason = self.reasons[agent]
         return {
             "agent": task.agent_names[agent],
             "return": float(self.returns[agent]),
             "length_steps": int(self.lengths[agent]),
             "termination_reason": reason if reason is not None else "",
-            **task.episode_metrics(agent),
+            **own,
         }
 
 
@@ -243,7 +250,7 @@ class JointNavigationEnv(_TaskEnv):
         if done:
             reasons = [r for r in self.book.reasons if r is not None]
             info["termination_reason"] = {name: self.book.reasons[i] for i, name in enumerate(self.task.agent_names)}
-            info["episode_metrics"] = [self.book.metrics(self.task, i) for i in range(self.n_agents)]
+            info["episode_metrics"] = self.book.all_metrics(self.task)
             truncated = all(r in TRUNCATION_REASONS for r in reasons)
             terminated = not truncated
         return self._last_obs.reshape(-1).copy(), float(rewards[active].sum()), terminated, truncated, info

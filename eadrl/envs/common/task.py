@@ -99,6 +99,10 @@ class NavigationTask(ABC):
     def episode_metrics(self, agent: int) -> dict[str, float | int | str]:
         """Metrics of agent ``agent``'s episode so far (keys of :data:`eadrl.envs.common.trace.EPISODE_COLUMNS` and more)."""
 
+    def all_episode_metrics(self) -> list[dict[str, float | int | str]]:
+        """:meth:`episode_metrics` of every agent (a world may compute them in one pass)."""
+        return [self.episode_metrics(agent) for agent in range(len(self.agent_names))]
+
     @abstractmethod
     def render_rgb(self) -> NDArray[np.uint8]:
         """A top view of the scene as an (H, W, 3) image."""

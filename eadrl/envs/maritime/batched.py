@@ -810,7 +810,7 @@ class BatchedSeaEnv(VectorEnv):
         if not self.joint:
             return book.reasons[0], book.metrics(task, 0)
         reasons = dict(zip(self._agent_names, book.reasons, strict=True))
-        return reasons, [book.metrics(task, i) for i in range(self.task.n_agents)]
+        return reasons, book.all_metrics(task)
 
     def _trace(
         self, rewards: NDArray[np.float64], active: NDArray[np.bool_], stepping: NDArray[np.bool_]

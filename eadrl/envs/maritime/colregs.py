@@ -901,12 +901,45 @@ class ColregsMonitor:
         """
         all_rows = np.arange(self.n_vessels)
         rows = all_rows if vessels is None else all_rows[np.asarray(vessels)]
+        counts, action_tcpa_sum_s, duration_sum_s = self._per_vessel_totals()
+        return self._rated(
+            {name: float(values[rows].sum()) for name, values in counts.items()},
+            float(action_tcpa_sum_s[rows].sum()),
+            float(self._finished["n_encounters"][rows].sum()),
+            float(duration_sum_s[rows].sum()),
+        )
+
+    def summaries(self) -> list[dict[str, float]]:
+        """:meth:`summary` of each vessel alone (``[summary([i]) for i in range(n_vessels)]``, in one pass)."""
+        counts, action_tcpa_sum_s, duration_sum_s = self._per_vessel_totals()
+        names, columns = list(counts), [values.tolist() for values in counts.values()]
+        finished_encounters = self._finished["n_encounters"].tolist()
+        return [
+            self._rated(
+                dict(zip(names, (column[i] for column in columns), strict=True)),
+                action_tcpa,
+                finished_encounters[i],
+                duration,
+            )
+            for i, (action_tcpa, duration) in enumerate(zip(action_tcpa_sum_s.tolist(), duration_sum_s.tolist(), strict=True))
+        ]
+
+    def _per_vessel_totals(
+        self,
+    ) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.float64], NDArray[np.float64]]:
+        """Per vessel: the counts (finished and ongoing encounters), the sum of tau at the first give-way actions [s]
+        and the sum of the finished encounters' durations [s]."""
         flags = self._flags
         ongoing = self.latched != _NONE
         current = self._counts(ongoing, ongoing & (flags["acted"] | flags["failed"] | flags["port_turn"]))
-        total = {name: float((self._finished[name] + current[name])[rows].sum()) for name in _COUNT_NAMES}
-        action_tcpa_sum_s = float((self._finished_action_tcpa_sum_s + self._action_tcpa_sum_s(ongoing))[rows].sum())
-        finished_encounters = float(self._finished["n_encounters"][rows].sum())
+        counts = {name: self._finished[name] + current[name] for name in _COUNT_NAMES}
+        return counts, self._finished_action_tcpa_sum_s + self._action_tcpa_sum_s(ongoing), self._finished_duration_sum_s
+
+    @staticmethod
+    def _rated(
+        total: dict[str, float], action_tcpa_sum_s: float, finished_encounters: float, duration_sum_s: float
+    ) -> dict[str, float]:
+        """The summary's entries from the counts of its vessels (``total``, consumed) and the sums [s]."""
         decided = total.pop("_give_way_decided")
         acted = total.pop("_give_way_acted")
         stand_on_noncompliant = total.pop("_stand_on_noncompliant")
@@ -916,9 +949,7 @@ class ColregsMonitor:
             "give_way_compliance_rate": total["n_give_way_compliant"] / decided if decided else math.nan,
             "mean_action_tcpa_s": action_tcpa_sum_s / acted if acted else math.nan,
             "stand_on_compliance_rate": 1.0 - stand_on_noncompliant / stand_on if stand_on else math.nan,
-            "mean_encounter_duration_s": (
-                float(self._finished_duration_sum_s[rows].sum()) / finished_encounters if finished_encounters else math.nan
-            ),
+            "mean_encounter_duration_s": duration_sum_s / finished_encounters if finished_encounters else math.nan,
         }
 
 

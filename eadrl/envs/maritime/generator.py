@@ -185,6 +185,10 @@ def _cpa(rel_position_m: NDArray[np.float64], rel_velocity_m_s: NDArray[np.float
     return tcpa, float(np.hypot(*(rel_position_m + tcpa * rel_velocity_m_s)))
 
 
+#: margin [m, s] by which :meth:`EncounterGenerator._surely_incompatible` must clear a threshold
+_SCREEN_TOLERANCE = 1e-3
+
+
 class _Rejected(Exception):
     """A draw that violates a geometric requirement; the generator draws again."""
 
@@ -370,11 +374,15 @@ class EncounterGenerator:
         ``adverse_kind`` makes it the adverse vessel.
 
         Most draws fail the compatibility check, so it comes before the set-A classification of a target that is not
-        turning suddenly (neither check draws: the draws and the outcome are those of the other order).
+        turning suddenly (neither check draws: the draws and the outcome are those of the other order), and a
+        screen on plain floats rejects most of them before the target is built.
         """
         time_s = _uniform(rng, self.config.time_to_conflict_range_s)
         sudden = adverse_kind == "sudden_course_change"
-        target = self._place_target(rng, ego, pair_kind, time_s, sudden)
+        placement = self._draw_placement(rng, ego, pair_kind, sudden)
+        if not sudden and self._surely_incompatible(ego, placed, time_s, *placement):
+            raise _Rejected
+        target = self._place_target(ego, pair_kind, time_s, *placement)
         if not sudden:
             self._check_compatible(target, ego, placed)
             self._check_classified(ego, target, pair_kind)
@@ -389,8 +397,10 @@ class EncounterGenerator:
             self._check_compatible(target, ego, placed)
         return time_s, target
 
-    def _place_target(self, rng: np.random.Generator, ego: _Track, pair_kind: str, time_s: float, sudden: bool) -> _Track:
-        """Trace a target back from where it is at the conflict time ``time_s`` (unchecked)."""
+    def _draw_placement(
+        self, rng: np.random.Generator, ego: _Track, pair_kind: str, sudden: bool
+    ) -> tuple[float, float, float]:
+        """The draws that place a target: (intersection angle [deg], speed [m/s], signed nominal miss distance [m])."""
         cfg = self.config
         if pair_kind == "slow_on_path":
             intersection_deg, speed = 0.0, _uniform(rng, cfg.slow_vessel_speed_range_m_s)
@@ -400,6 +410,52 @@ class EncounterGenerator:
             speed = ego.speed_m_s * _uniform(rng, ratio_range)
         miss_range = cfg.sudden_initial_dcpa_range_m if sudden else cfg.dcpa_offset_range_m
         miss_m = _uniform(rng, miss_range) * (1.0 if rng.random() < 0.5 else -1.0)
+        return intersection_deg, speed, miss_m
+
+    def _surely_incompatible(
+        self, ego: _Track, placed: list[_Track], time_s: float, intersection_deg: float, speed: float, miss_m: float
+    ) -> bool:
+        """Whether :meth:`_check_compatible` surely rejects the target of these draws (:meth:`_place_target`'s
+        geometry on plain floats, about ten times cheaper than building it).
+
+        Its rounding differs from the exact one by far less than ``_SCREEN_TOLERANCE``; a target that close to a
+        threshold is never screened out, so the exact check decides it and the outcome is the exact one.
+        """
+        cfg = self.config
+        course = ego.course_rad + math.radians(intersection_deg)
+        north, east = speed * math.cos(course), speed * math.sin(course)
+        ego_north, ego_east = ego.velocity_m_s.tolist()
+        rel_north, rel_east = north - ego_north, east - ego_east
+        rel_speed = math.hypot(rel_north, rel_east)
+        if rel_speed == 0.0:
+            return False
+        start_north, start_east = ego.start_m.tolist()
+        offset = miss_m / rel_speed
+        start_north += (ego_north - north) * time_s - offset * rel_east
+        start_east += (ego_east - east) * time_s + offset * rel_north
+        tolerance, horizon_s = _SCREEN_TOLERANCE, 2.0 * cfg.time_to_conflict_range_s[1]
+        for other in (ego, *placed):
+            other_north, other_east = other.start_m.tolist()
+            gap_north, gap_east = start_north - other_north, start_east - other_east
+            if math.hypot(gap_north, gap_east) < cfg.min_start_separation_m - tolerance:
+                return True
+            if other is not ego:
+                other_vn, other_ve = other.velocity_m_s.tolist()
+                closing_north, closing_east = north - other_vn, east - other_ve
+                speed_sq = closing_north * closing_north + closing_east * closing_east
+                if speed_sq == 0.0:
+                    continue
+                tcpa = -(gap_north * closing_north + gap_east * closing_east) / speed_sq
+                dcpa = math.hypot(gap_north + tcpa * closing_north, gap_east + tcpa * closing_east)
+                if tolerance <= tcpa <= horizon_s - tolerance and dcpa < cfg.min_target_target_dcpa_m - tolerance:
+                    return True
+        return False
+
+    def _place_target(
+        self, ego: _Track, pair_kind: str, time_s: float, intersection_deg: float, speed: float, miss_m: float
+    ) -> _Track:
+        """Trace a target back from where it is at the conflict time ``time_s`` (unchecked; the draws of
+        :meth:`_draw_placement`)."""
         course = float(wrap_angle_rad(ego.course_rad + math.radians(intersection_deg)))
         velocity = speed * heading_vector(course)
         relative = velocity - ego.velocity_m_s

@@ -1038,6 +1038,14 @@ class MaritimeTask(NavigationTask):
         ]
 
     def episode_metrics(self, agent: int) -> dict[str, float | int | str]:
+        return self._episode_metrics(agent, self.colregs.summary([self.controlled[agent]]))
+
+    def all_episode_metrics(self) -> list[dict[str, float | int | str]]:
+        summaries = self.colregs.summaries()
+        return [self._episode_metrics(agent, summaries[vessel]) for agent, vessel in enumerate(self.controlled.tolist())]
+
+    def _episode_metrics(self, agent: int, colregs_summary: dict[str, float]) -> dict[str, float | int | str]:
+        """:meth:`episode_metrics` of ``agent`` with its vessel's COLREGs summary."""
         reason = self.final_reason[agent]
         steps = max(self.step_index, 1)
         return {
@@ -1049,7 +1057,7 @@ class MaritimeTask(NavigationTask):
             "path_length_m": float(self.path_length_m[agent]),
             "trajectory_length_error_m": float(self.path_length_m[agent] - self.nominal_length_m[agent]),
             "scenario": self.scenario.name if self.scenario else "",
-            **{f"colregs_{k}": v for k, v in self.colregs.summary([self.controlled[agent]]).items()},
+            **{f"colregs_{k}": v for k, v in colregs_summary.items()},
         }
 
     def render_rgb(self) -> NDArray[np.uint8]:

@@ -625,3 +625,18 @@ def test_released_pair_starts_again_only_at_the_next_update():
     assert not monitor.latched.any() and monitor.summary()["n_encounters"] == 2.0
     update(3000.0, 20.0)
     assert monitor.latched[0, 1] == CGW and monitor.summary()["n_encounters"] == 4.0
+
+
+def _same_summary(a: dict[str, float], b: dict[str, float]) -> bool:
+    pairs = zip(a.values(), b.values(), strict=True)
+    return a.keys() == b.keys() and all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in pairs)
+
+
+@pytest.mark.parametrize("turn_deg", [40.0, -40.0, None])
+def test_summaries_are_each_vessels_summary_in_one_pass(turn_deg: float | None) -> None:
+    run = _simulate(*CROSSING, None if turn_deg is None else _turn(0, 60.0, turn_deg))
+    monitor = run.monitor
+    assert len(monitor.summaries()) == 2
+    for vessel, summary in enumerate(monitor.summaries()):
+        assert _same_summary(summary, monitor.summary([vessel]))
+    assert monitor.summaries()[0]["n_crossing_give_way"] == 1.0 and monitor.summaries()[1]["n_crossing_stand_on"] == 1.0

@@ -71,6 +71,24 @@ def test_same_seed_same_trajectory(env_id: str) -> None:
         assert not np.array_equal(first[0], trajectory(8)[0])
 
 
+def test_the_joint_env_reports_each_agents_own_episode_metrics() -> None:
+    """The one-pass metrics of every agent (``all_episode_metrics``) are each agent's ``episode_metrics``."""
+    env = gym.make("eadrl/SeaMultiVessel-v0")
+    env.reset(seed=3)
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(action)
+    task = env.unwrapped.task
+    each = [task.episode_metrics(i) for i in range(len(task.agent_names))]
+    reported = [{k: v for k, v in m.items() if k in each[0]} for m in info["episode_metrics"]]
+    assert len(reported) == len(task.agent_names) == 5
+    for got, expected in zip(reported, each, strict=True):
+        assert got.keys() == expected.keys()
+        assert all(a == b or (a != a and b != b) for a, b in zip(got.values(), expected.values(), strict=True))
+    assert sum(m["colregs_n_encounters"] for m in reported) > 0
+
+
 def test_reward_terms_sum_to_reward_and_terminal_steps_carry_a_reason() -> None:
     env = gym.make("eadrl/SeaEncounter-v0")
     task: MaritimeTask = env.unwrapped.task

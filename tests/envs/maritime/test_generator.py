@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from eadrl.envs.maritime.generator import ADVERSE_KINDS, ENCOUNTER_KINDS, EncounterGenerator, GeneratorConfig
+from eadrl.envs.maritime.generator import (
+    _PAIR_KINDS,
+    ADVERSE_KINDS,
+    ENCOUNTER_KINDS,
+    EncounterGenerator,
+    GeneratorConfig,
+    _Rejected,
+    _Track,
+)
 from eadrl.envs.maritime.scenario import Scenario, VesselSpec
 
 SEEDS = range(25)
@@ -221,3 +229,39 @@ def test_unknown_kind_lists_the_valid_ones() -> None:
 def test_generator_config_validation(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ValueError, match=message):
         GeneratorConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def _scenario_key(scenario: Scenario) -> tuple[object, ...]:
+    vessels = [(v.name, v.waypoints_m.tobytes(), v.speed_m_s, v.colregs_compliant, v.manoeuvres) for v in scenario.vessels]
+    return scenario.name, scenario.duration_s, scenario.description, vessels
+
+
+@pytest.mark.parametrize("kind", [*ENCOUNTER_KINDS, *ADVERSE_KINDS])
+def test_the_float_screen_changes_no_scenario(kind: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The screen only skips building targets that the exact check rejects: the same draws, the same scenarios."""
+    generator = EncounterGenerator()
+    rngs = [np.random.default_rng(seed) for seed in range(12)]
+    screened = [(_scenario_key(generator.sample(rng, kind, n_vessels=6)), rng.random()) for rng in rngs]
+    monkeypatch.setattr(EncounterGenerator, "_surely_incompatible", lambda *args: False)
+    rngs = [np.random.default_rng(seed) for seed in range(12)]
+    exact = [(_scenario_key(generator.sample(rng, kind, n_vessels=6)), rng.random()) for rng in rngs]
+    assert screened == exact
+
+
+def test_the_float_screen_rejects_only_what_the_exact_check_rejects() -> None:
+    """Against placed vessels of generated scenes, every candidate the screen drops fails the exact check."""
+    generator = EncounterGenerator()
+    rng, scene_rng = np.random.default_rng(7), np.random.default_rng(8)
+    screened_out = 0
+    for _ in range(40):
+        ego, *placed = (_Track(v.name, *motion(v)) for v in generator.sample(scene_rng, "multi", n_vessels=4).vessels)
+        for _ in range(50):
+            pair_kind = _PAIR_KINDS[int(rng.integers(len(_PAIR_KINDS)))]
+            time_s = float(rng.uniform(*generator.config.time_to_conflict_range_s))
+            placement = generator._draw_placement(rng, ego, pair_kind, sudden=False)
+            if generator._surely_incompatible(ego, placed, time_s, *placement):
+                screened_out += 1
+                target = generator._place_target(ego, pair_kind, time_s, *placement)
+                with pytest.raises(_Rejected):
+                    generator._check_compatible(target, ego, placed)
+    assert screened_out > 500  # most candidates are screened out, as in sampling
