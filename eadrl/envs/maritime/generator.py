@@ -212,6 +212,11 @@ class _Track:
         """North/east velocity [m/s] (course and speed never change once drawn)."""
         return self.speed_m_s * heading_vector(self.course_rad)
 
+    @functools.cached_property
+    def kinematics(self) -> tuple[float, float, float, float]:
+        """(start north [m], start east [m], velocity north [m/s], velocity east [m/s]) as plain floats."""
+        return (*self.start_m.tolist(), *self.velocity_m_s.tolist())
+
     def position_m(self, time_s: float) -> NDArray[np.float64]:
         return self.start_m + self.velocity_m_s * time_s
 
@@ -424,23 +429,21 @@ class EncounterGenerator:
         cfg = self.config
         course = ego.course_rad + math.radians(intersection_deg)
         north, east = speed * math.cos(course), speed * math.sin(course)
-        ego_north, ego_east = ego.velocity_m_s.tolist()
+        start_north, start_east, ego_north, ego_east = ego.kinematics
         rel_north, rel_east = north - ego_north, east - ego_east
         rel_speed = math.hypot(rel_north, rel_east)
         if rel_speed == 0.0:
             return False
-        start_north, start_east = ego.start_m.tolist()
         offset = miss_m / rel_speed
         start_north += (ego_north - north) * time_s - offset * rel_east
         start_east += (ego_east - east) * time_s + offset * rel_north
         tolerance, horizon_s = _SCREEN_TOLERANCE, 2.0 * cfg.time_to_conflict_range_s[1]
         for other in (ego, *placed):
-            other_north, other_east = other.start_m.tolist()
+            other_north, other_east, other_vn, other_ve = other.kinematics
             gap_north, gap_east = start_north - other_north, start_east - other_east
             if math.hypot(gap_north, gap_east) < cfg.min_start_separation_m - tolerance:
                 return True
             if other is not ego:
-                other_vn, other_ve = other.velocity_m_s.tolist()
                 closing_north, closing_east = north - other_vn, east - other_ve
                 speed_sq = closing_north * closing_north + closing_east * closing_east
                 if speed_sq == 0.0:

@@ -10,6 +10,7 @@ the Imazu cases (:mod:`eadrl.envs.maritime.imazu`) and scenario files (:mod:`ead
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 import math
@@ -187,6 +188,26 @@ class VesselSpec:
         if self.track is not None and not isinstance(self.track, RecordedTrack):
             raise ValueError(f"{label}: track: expected a RecordedTrack, got {type(self.track).__name__}")
 
+    def with_role(
+        self,
+        role: Role,
+        colregs_compliant: bool = True,
+        manoeuvres: tuple[Manoeuvre, ...] = (),
+        track: RecordedTrack | None = None,
+    ) -> VesselSpec:
+        """A copy with another role and role settings, checked as the constructor checks them (the path, speed and
+        sizes, already checked, are shared)."""
+        vessel = copy.copy(self)
+        for name, value in (
+            ("role", role),
+            ("colregs_compliant", colregs_compliant),
+            ("manoeuvres", manoeuvres),
+            ("track", track),
+        ):
+            object.__setattr__(vessel, name, value)
+        vessel._check_role(f"vessel {self.name!r}")
+        return vessel
+
     @property
     def start_m(self) -> NDArray[np.float64]:
         """(2,) start position, the first way-point [m]."""
@@ -296,7 +317,7 @@ class Scenario:
                 if index == 0
                 else vessel
                 if vessel.role in ("replayed", "scripted")
-                else dataclasses.replace(vessel, role="scripted")
+                else vessel.with_role("scripted", vessel.colregs_compliant, vessel.manoeuvres, vessel.track)
                 for index, vessel in enumerate(self.vessels)
             )
         elif controlled == "all":
@@ -312,4 +333,4 @@ def _as_controlled(vessel: VesselSpec) -> VesselSpec:
     """``vessel`` as a controlled vessel: COLREGs-compliant, no manoeuvres, no track (the same object if it is one)."""
     if vessel.role == "controlled" and vessel.colregs_compliant and vessel.manoeuvres == () and vessel.track is None:
         return vessel
-    return dataclasses.replace(vessel, role="controlled", colregs_compliant=True, manoeuvres=(), track=None)
+    return vessel.with_role("controlled")

@@ -103,4 +103,18 @@ def test_with_roles() -> None:
         scenario.with_roles("some")  # type: ignore[arg-type]
 
 
+def test_with_role_changes_the_role_only_and_checks_it_as_the_constructor_does() -> None:
+    adverse = vessel("b", 500.0, role="scripted", colregs_compliant=False, manoeuvres=(Manoeuvre(5.0, 0.3),))
+    controlled = adverse.with_role("controlled")
+    assert controlled == VesselSpec("b", adverse.waypoints_m, adverse.speed_m_s)
+    assert controlled.waypoints_m is adverse.waypoints_m and not controlled.waypoints_m.flags.writeable
+    assert adverse.role == "scripted" and not adverse.colregs_compliant  # the original is unchanged
+    with pytest.raises(ValueError, match="scripted vessels only"):
+        adverse.with_role("controlled", colregs_compliant=False)
+    with pytest.raises(ValueError, match="role: expected one of"):
+        adverse.with_role("towed")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="strictly increasing"):
+        adverse.with_role("scripted", manoeuvres=(Manoeuvre(5.0, 0.3), Manoeuvre(5.0, 0.1)))
+
+
 # ---------------------------------------------------------------- generator
