@@ -11,7 +11,6 @@ the Imazu cases (:mod:`eadrl.envs.maritime.imazu`) and scenario files (:mod:`ead
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -326,7 +325,10 @@ class Scenario:
             raise ValueError(f"with_roles: controlled: expected 'first' or 'all', got {controlled!r}")
         if all(new is old for new, old in zip(vessels, self.vessels, strict=True)):
             return self  # frozen: the same roles give an equal scenario
-        return dataclasses.replace(self, vessels=vessels)
+        # Only the roles changed, and vessel 0 is controlled now: the checked names, starts and duration stay valid.
+        scenario = copy.copy(self)
+        object.__setattr__(scenario, "vessels", vessels)
+        return scenario
 
 
 def _as_controlled(vessel: VesselSpec) -> VesselSpec:

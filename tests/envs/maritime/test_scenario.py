@@ -99,6 +99,8 @@ def test_with_roles() -> None:
     everyone = scenario.with_roles("all")
     assert everyone.controlled_indices == (0, 1, 2)
     assert everyone.vessels[1].colregs_compliant and everyone.vessels[1].manoeuvres == ()
+    for changed in (first, everyone):  # what the constructor would have built and checked
+        assert changed == Scenario(changed.name, changed.vessels, changed.duration_s, changed.land, changed.description)
     with pytest.raises(ValueError, match="'first' or 'all'"):
         scenario.with_roles("some")  # type: ignore[arg-type]
 
