@@ -141,12 +141,13 @@ def advance_fleets(
     slope = np.empty(n_work)
     signal = np.empty(4)
     base = np.empty(2)
+    x = np.empty(n_work)  # the vessel's column, contiguous while it is advanced
     two_pi = 2.0 * math.pi
     for s in range(work.shape[0]):
         for j in range(counts[s]):
             if not moving[s, j]:
                 continue
-            x = work[s, :, j]
+            x[:] = work[s, :, j]
             heading = x[2]
             x[9] = math.cos(heading)
             x[10] = math.cos(heading - 0.5 * math.pi)
@@ -187,6 +188,7 @@ def advance_fleets(
             for w in (4, 5):
                 if abs(x[w]) < 1e-150:
                     x[w] = 0.0
+            work[s, :, j] = x
     _ground_velocity(work, ground[0], ground[1])
 
 
