@@ -308,6 +308,10 @@ class _Reader:
             self.wrapper_s = _NAN  # the broken line may be the wrapped sentence
             return
         body, time_s = split
+        if not body:
+            self.wrapper_s = _NAN
+            self.problem("sentence", "an NMEA sentence after the tag block", number, _text(raw))
+            return
         if body[0] == _DOLLAR:
             if body[:6] == b"$PGHP,":
                 self.gatehouse(body, number)

@@ -157,6 +157,16 @@ def test_broken_files_name_file_line_field_and_expectation(
     assert str(error).startswith(f"{fixture_files[name]}:{line}: {field}: expected ")
 
 
+def test_a_tag_block_without_a_sentence_is_a_format_error(tmp_path: Path) -> None:
+    """Found by the property test: the tag block alone, ``\\c:...*hh\\`` with nothing after it."""
+    path = tmp_path / "tag_only.nmea"
+    path.write_text(f"{fx.tag_block(START_UNIX)}\n")
+    with pytest.raises(AISFormatError) as caught:
+        read_nmea(path)
+    assert (caught.value.line, caught.value.field) == (1, "sentence")
+    assert "an NMEA sentence after the tag block" in str(caught.value)
+
+
 def test_missing_fragment_is_reported_not_guessed(fixture_files: dict[str, Path]) -> None:
     problems: list[AISFormatError] = []
     table = read_nmea(fixture_files["missing_fragment.nmea"], problems=problems)
