@@ -332,6 +332,7 @@ class MaritimeTask(NavigationTask):
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()
+        self._dynamics: FleetDynamics | None = None  # the last episode's, reused for the same vessel models
         #: the encounter sectors of the classification (``colregs.thresholds``), as the monitor's
         self.colregs_thresholds: ColregsThresholds = self._colregs_settings.get("thresholds", ColregsThresholds())
         #: whether the step runs the compiled kernels (``config.kernels`` "numba", numba installed)
@@ -540,16 +541,19 @@ class MaritimeTask(NavigationTask):
             self._perturb_start(state, options["start_perturbation"])
             heading0 = state[:, 2].copy()
         self._prepare_replay(state)
-        models = [model.scaled(*size) for size in zip(self.length_m, self.beam_m, strict=True)]
+        models = tuple(model.scaled(*size) for size in zip(self.length_m, self.beam_m, strict=True))
         self._top_speed_m_s = np.array([m.top_speed_m_s for m in models])
-        gains = self._autopilot_gains
-        self.dynamics = FleetDynamics(
-            models,
-            cfg.integration_step_s,
-            autopilot=HeadingSpeedAutopilot(models, [default_gains(m, gains) for m in models]),
-            drift=self._drift,
-            compiled=self.compiled,
-        )
+        # The same models (compared by identity) give the same dynamics: the last episode's are reset and reused.
+        if self._dynamics is None or self._dynamics.models != models:
+            gains = self._autopilot_gains
+            self._dynamics = FleetDynamics(
+                models,
+                cfg.integration_step_s,
+                autopilot=HeadingSpeedAutopilot(models, [default_gains(m, gains) for m in models]),
+                drift=self._drift,
+                compiled=self.compiled,
+            )
+        self.dynamics = self._dynamics
         self.dynamics.reset(state)
         self.land = scenario.land
         # Without land the land distance is the range cap at every step (the observation copies it).
