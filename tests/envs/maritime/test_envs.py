@@ -71,6 +71,27 @@ def test_same_seed_same_trajectory(env_id: str) -> None:
         assert not np.array_equal(first[0], trajectory(8)[0])
 
 
+@pytest.mark.parametrize("kernels", ["numpy", "numba"])
+def test_a_reset_env_runs_as_a_fresh_one(kernels: str) -> None:
+    """What an episode leaves behind (the reused fleet dynamics, the monitor, the paths) does not reach the next."""
+
+    def run(env: gym.Env, seed: int) -> list[np.ndarray]:
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        rng = np.random.default_rng(seed)
+        for _ in range(30):
+            obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            out.append(np.append(obs, reward))
+            if terminated or truncated:
+                break
+        return out
+
+    used = gym.make("eadrl/SeaMultiVessel-v0", config={"kernels": kernels})
+    run(used, 1)
+    for a, b in zip(run(used, 7), run(gym.make("eadrl/SeaMultiVessel-v0", config={"kernels": kernels}), 7), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_the_joint_env_reports_each_agents_own_episode_metrics() -> None:
     """The one-pass metrics of every agent (``all_episode_metrics``) are each agent's ``episode_metrics``."""
     env = gym.make("eadrl/SeaMultiVessel-v0")
