@@ -269,10 +269,13 @@ def pairwise_risk(
     ahead_starboard, astern_port = inverse_axes
     distance, bearing, dcpa, tcpa, radius, risk = out
     n_scenes, n = heading_rad.shape
+    cos_heading, sin_heading = np.empty(n), np.empty(n)
     for s in range(n_scenes):
         own = s % bow_m.shape[0]  # the domains of scene s (shared by all scenes when given once)
+        for k in range(n):
+            cos_heading[k], sin_heading[k] = math.cos(heading_rad[s, k]), math.sin(heading_rad[s, k])
         for i in range(n):
-            cos_i, sin_i = math.cos(heading_rad[s, i]), math.sin(heading_rad[s, i])
+            cos_i, sin_i = cos_heading[i], sin_heading[i]
             near, far = ahead_starboard[0, own, i, 0], astern_port[0, own, i, 0]
             for j in range(n):
                 if i == j:
@@ -294,7 +297,7 @@ def pairwise_risk(
                 r_cpa = d_cpa / max(_range_over_radius(cpa_along, cpa_across, near, far), tiny)
                 dcpa_prime = max(d_cpa - r_cpa, 0.0)
                 # Bow crossing: the own ship's angle from the target's bow at the CPA (target frame of j).
-                cos_j, sin_j = math.cos(heading_rad[s, j]), math.sin(heading_rad[s, j])
+                cos_j, sin_j = cos_heading[j], sin_heading[j]
                 target_along = cpa.real * cos_j + cpa.imag * sin_j
                 target_across = cpa.imag * cos_j - cpa.real * sin_j
                 alpha = math.atan2(abs(target_across), -target_along)
