@@ -58,7 +58,8 @@ class DRL(TD3):
     It differs from SB3's TD3 only by its defaults: exploration noise N(0, ``exploration_noise_std``) on the
     scaled action when ``action_noise`` is None (TD3's default is no noise at all; 0.1 is rl-zoo3's TD3 setting
     for Pendulum and the continuous-control envs) and :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`
-    (identical to ReplayBuffer without ``info["active"]``) so finished vessels of a multi-vessel VecEnv are skipped.
+    (identical to ReplayBuffer without ``info["active"]``) so finished vessels of a multi-vessel VecEnv are skipped,
+    and by an optional deployed actor (``deployed_actor_tau``, off by default).
 
     TD3 parameters as :class:`stable_baselines3.TD3`: policy, env, learning_rate, buffer_size, learning_starts,
     batch_size, tau, gamma, train_freq, gradient_steps, action_noise, replay_buffer_class, replay_buffer_kwargs,
