@@ -23,8 +23,10 @@ from typing import Any, cast
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from tqdm import tqdm
@@ -304,7 +306,13 @@ def _figure(n_rows: int = 1, n_cols: int = 1, width_in: float = 6.4, row_height_
 
 
 def _colours(names: Sequence[str]) -> dict[str, str]:
-    return {name: f"C{k % 10}" for k, name in enumerate(sorted(set(names)))}
+    """A colour per name, distinct for up to 20 names: matplotlib's default cycle up to 10, then tab20's."""
+    unique = sorted(set(names))
+    if len(unique) <= 10:
+        return {name: f"C{k}" for k, name in enumerate(unique)}
+    tab20 = colormaps["tab20"]
+    palette = [to_hex(tab20(k)) for k in range(tab20.N)]
+    return {name: palette[k % len(palette)] for k, name in enumerate(unique)}
 
 
 def _legend(axes: Axes, **kwargs: Any) -> None:

@@ -391,3 +391,11 @@ def test_a_labelled_variant_is_its_own_algorithm(tmp_path: Path) -> None:
     _write_json(variant / "job.json", {**job, "algorithm": "EADRL", "label": "EADRL-no-classic-share"})
     runs, _ = find_inputs([plain, variant])
     assert sorted(r.algorithm for r in runs) == ["EADRL", "EADRL-no-classic-share"]
+
+
+def test_up_to_twenty_algorithms_get_distinct_colours() -> None:
+    from eadrl.evaluation.report import _colours
+
+    assert _colours(["TD3", "EADRL"]) == {"EADRL": "C0", "TD3": "C1"}  # the default cycle, as before
+    names = [f"algorithm-{k:02d}" for k in range(20)]
+    assert len(set(_colours(names).values())) == 20
