@@ -113,3 +113,14 @@ def test_eadrl_averages_in_stage_one_too() -> None:
 def test_a_bad_tau_is_a_clear_error(tau: object) -> None:
     with pytest.raises(ValueError, match="deployed_actor_tau"):
         _drl(tau)  # type: ignore[arg-type]
+
+
+def test_sb3s_own_policy_trains_without_a_deployed_actor_and_refuses_one() -> None:
+    """Models saved before this policy class have SB3's: they train on as before; averaging needs ours."""
+    from stable_baselines3.td3.policies import MlpPolicy as SB3MlpPolicy
+
+    model = DRL(SB3MlpPolicy, "Pendulum-v1", learning_starts=20, batch_size=16, policy_kwargs=SMALL, device="cpu", seed=0)
+    model.learn(40)
+    assert not hasattr(model.policy, "deployed_actor")
+    with pytest.raises(ValueError, match="deployed_actor_tau needs a policy of eadrl"):
+        DRL(SB3MlpPolicy, "Pendulum-v1", deployed_actor_tau=0.1, policy_kwargs=SMALL, device="cpu")

@@ -151,12 +151,17 @@ class DRL(TD3):
             self.action_noise = NormalActionNoise(np.zeros(action_dim), np.full(action_dim, self.exploration_noise_std))
         super()._setup_model()
         if self.deployed_actor_tau > 0:
+            if not isinstance(self.policy, TD3Policy):
+                raise ValueError(
+                    f"deployed_actor_tau needs a policy of eadrl.algorithms.common.policies, got {type(self.policy).__name__} "
+                    f"from {type(self.policy).__module__}"
+                )
             self.policy.add_deployed_actor()
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """TD3's update (:meth:`_train_networks`), then the deployed actor's average over its gradient steps."""
         self._train_networks(gradient_steps, batch_size)
-        deployed = self.policy.deployed_actor
+        deployed = getattr(self.policy, "deployed_actor", None)  # SB3's own policy (models saved before) has none
         if deployed is not None:
             weight = 1.0 - (1.0 - self.deployed_actor_tau) ** gradient_steps
             polyak_update(self.actor.parameters(), deployed.parameters(), weight)
