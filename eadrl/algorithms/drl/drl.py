@@ -156,7 +156,11 @@ class DRL(TD3):
                     f"deployed_actor_tau needs a policy of eadrl.algorithms.common.policies, got {type(self.policy).__name__} "
                     f"from {type(self.policy).__module__}"
                 )
-            self.policy.add_deployed_actor()
+            deployed = self.policy.add_deployed_actor()
+            self._deployed_batch_norm_stats = get_parameters_by_name(deployed, ["running_"])
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_deployed_batch_norm_stats"]  # rebuilt by _setup_model
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """TD3's update (:meth:`_train_networks`), then the deployed actor's average over its gradient steps."""
@@ -165,8 +169,7 @@ class DRL(TD3):
         if deployed is not None:
             weight = 1.0 - (1.0 - self.deployed_actor_tau) ** gradient_steps
             polyak_update(self.actor.parameters(), deployed.parameters(), weight)
-            statistics = get_parameters_by_name(self.actor, ["running_"])
-            polyak_update(statistics, get_parameters_by_name(deployed, ["running_"]), 1.0)
+            polyak_update(self.actor_batch_norm_stats, self._deployed_batch_norm_stats, 1.0)
 
     def _train_networks(self, gradient_steps: int, batch_size: int) -> None:
         """The networks' update of one ``train`` call: TD3's."""
