@@ -49,19 +49,23 @@ def test_gymnasium_and_sb3_check_env(env_id: str) -> None:
     sb3_check_env(env.unwrapped, warn=True)
 
 
+def _random_trajectory(env: gym.Env, seed: int, steps: int = 40) -> list[np.ndarray]:
+    """The first observation, then each step's observation and reward, under fixed random actions."""
+    rng = np.random.default_rng(123)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        out.append(np.append(obs, reward))
+        if terminated or truncated:
+            break
+    return out
+
+
 @pytest.mark.parametrize("env_id", SEA_IDS)
 def test_same_seed_same_trajectory(env_id: str) -> None:
     def trajectory(seed: int) -> list[np.ndarray]:
-        env = gym.make(env_id)
-        rng = np.random.default_rng(123)
-        obs, _ = env.reset(seed=seed)
-        out = [obs]
-        for _ in range(40):
-            obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-            out.append(np.append(obs, reward))
-            if terminated or truncated:
-                break
-        return out
+        return _random_trajectory(gym.make(env_id), seed)
 
     first, second = trajectory(7), trajectory(7)
     assert len(first) == len(second)
@@ -75,20 +79,10 @@ def test_same_seed_same_trajectory(env_id: str) -> None:
 def test_a_reset_env_runs_as_a_fresh_one(kernels: str) -> None:
     """What an episode leaves behind (the reused fleet dynamics, the monitor, the paths) does not reach the next."""
 
-    def run(env: gym.Env, seed: int) -> list[np.ndarray]:
-        obs, _ = env.reset(seed=seed)
-        out = [obs]
-        rng = np.random.default_rng(seed)
-        for _ in range(30):
-            obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-            out.append(np.append(obs, reward))
-            if terminated or truncated:
-                break
-        return out
-
     used = gym.make("eadrl/SeaMultiVessel-v0", config={"kernels": kernels})
-    run(used, 1)
-    for a, b in zip(run(used, 7), run(gym.make("eadrl/SeaMultiVessel-v0", config={"kernels": kernels}), 7), strict=True):
+    _random_trajectory(used, 1, steps=30)
+    fresh = gym.make("eadrl/SeaMultiVessel-v0", config={"kernels": kernels})
+    for a, b in zip(_random_trajectory(used, 7, steps=30), _random_trajectory(fresh, 7, steps=30), strict=True):
         np.testing.assert_array_equal(a, b)
 
 
