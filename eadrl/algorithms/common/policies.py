@@ -20,14 +20,17 @@ class TD3Policy(td3_policies.TD3Policy):
     """TD3's policy, acting with :attr:`deployed_actor` when the algorithm keeps one.
 
     The deployed actor is a running average of the actor's weights (DRL's ``deployed_actor_tau``); without it,
-    the default, the policy is SB3's own.
+    the default, the policy is SB3's own. EADRL's explorer (``release_explorer``) is a second actor that only its
+    rollouts use.
     """
 
     deployed_actor: Actor | None
+    explorer_actor: Actor | None
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.deployed_actor = None
+        self.explorer_actor = None
 
     def add_deployed_actor(self) -> Actor:
         """Give the policy a deployed actor, a frozen copy of the actor that acting uses from now on."""
@@ -37,6 +40,17 @@ class TD3Policy(td3_policies.TD3Policy):
         deployed.set_training_mode(False)
         self.deployed_actor = deployed
         return deployed
+
+    def add_explorer_actor(self) -> Actor:
+        """Give the policy an explorer (EADRL's ``release_explorer``), a trainable copy of the actor with an optimiser
+        of its own (fresh), which ``predict`` does not use; a second call replaces it with a new copy."""
+        explorer = self.make_actor(features_extractor=None)
+        explorer.load_state_dict(self.actor.state_dict())
+        explorer.optimizer = self.optimizer_class(  # type: ignore[call-arg]  # as SB3's _build
+            explorer.parameters(), lr=self.actor.optimizer.param_groups[0]["lr"], **self.optimizer_kwargs
+        )
+        self.explorer_actor = explorer
+        return explorer
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> Tensor:
         actor = self.actor if self.deployed_actor is None else self.deployed_actor

@@ -151,13 +151,17 @@ class DRL(TD3):
             self.action_noise = NormalActionNoise(np.zeros(action_dim), np.full(action_dim, self.exploration_noise_std))
         super()._setup_model()
         if self.deployed_actor_tau > 0:
-            if not isinstance(self.policy, TD3Policy):
-                raise ValueError(
-                    f"deployed_actor_tau needs a policy of eadrl.algorithms.common.policies, got {type(self.policy).__name__} "
-                    f"from {type(self.policy).__module__}"
-                )
+            self._check_project_policy("deployed_actor_tau")
             deployed = self.policy.add_deployed_actor()
             self._deployed_batch_norm_stats = get_parameters_by_name(deployed, ["running_"])
+
+    def _check_project_policy(self, setting: str) -> None:
+        """Raise ``ValueError`` unless the policy is the project's (SB3's own has no deployed or explorer actor)."""
+        if not isinstance(self.policy, TD3Policy):
+            raise ValueError(
+                f"{setting} needs a policy of eadrl.algorithms.common.policies, got {type(self.policy).__name__} "
+                f"from {type(self.policy).__module__}"
+            )
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_deployed_batch_norm_stats"]  # rebuilt by _setup_model

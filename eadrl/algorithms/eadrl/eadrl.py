@@ -69,6 +69,27 @@ def _has_legacy_classifier(path: str | pathlib.Path | io.BufferedIOBase) -> bool
     return b"eadrl.common.classifier" in base64.b64decode(entry[":serialized:"])
 
 
+def _check_update_settings(function_learning_update: str, final_regression_weight: float, release_explorer: bool) -> None:
+    """Raise ``ValueError`` for a bad stage-1 update or release setting (see :class:`EADRL`)."""
+    if function_learning_update not in _FUNCTION_LEARNING_UPDATES:
+        raise ValueError(
+            f"function_learning_update must be one of {_FUNCTION_LEARNING_UPDATES}, got {function_learning_update!r}"
+        )
+    check_finite("final_regression_weight", final_regression_weight, 0.0, 1.0)
+    if final_regression_weight >= 1.0:
+        raise ValueError(
+            f"final_regression_weight must be below 1 (1 never releases the actor), got {final_regression_weight}"
+        )
+    if not isinstance(release_explorer, bool):
+        raise ValueError(f"release_explorer must be True or False, got {release_explorer!r}")
+    for name, used in [("final_regression_weight", final_regression_weight > 0.0), ("release_explorer", release_explorer)]:
+        if used and function_learning_update != "classic":
+            raise ValueError(
+                f"{name} needs function_learning_update='classic' (the 'td3' update has no regression or release), "
+                f"got {function_learning_update!r}"
+            )
+
+
 class _BehaviourSink(TransitionSink):
     """Stores each raw transition in the pool with the sub-space ids of its state, action and next state."""
 
@@ -125,7 +146,10 @@ class EADRL(DRL):
     policy of seed 0 fell from ~100 to ~15 within 3,000 steps of the switch, RESULTS.md.) With
     ``final_regression_weight`` w > 0 the release stops at a loss of w times the regression plus (1 - w) times TD3's
     normalised loss and stays there, a permanent pull towards the critic's best manoeuvre in the manner of
-    TD3+BC's behaviour-cloning term (its alpha = 2.5 is w = 1 / 3.5 = 0.29).
+    TD3+BC's behaviour-cloning term (its alpha = 2.5 is w = 1 / 3.5 = 0.29). With ``release_explorer`` the rollouts
+    of the release act with a second actor, the explorer: a copy of the actor at the switch trained on TD3's loss
+    alone, so that the critic sees where the actor will go once it is free before the actor (which ``predict`` and
+    every evaluation use) gets there; after the release the actor acts again.
 
     **Elastic switch** (our rule; the paper gives none). Stage 1 is cut into windows of ``switch_window_steps``
     steps. At the end of a window, from ``min_function_learning_steps`` on, the run switches when the pool's number
@@ -194,6 +218,8 @@ class EADRL(DRL):
         action to TD3's [env steps] (0: TD3's at once; None: as many as stage 1 lasted)
     :param final_regression_weight: weight in [0, 1) of the regression onto the best classic action that the
         actor's loss keeps after the release (0: TD3's loss alone); needs ``function_learning_update="classic"``
+    :param release_explorer: act with the explorer during the release (see above); needs
+        ``function_learning_update="classic"``
     :param function_learning_update: stage 1's update, ``"classic"`` (targets and actor on the classic actions) or
         ``"td3"`` (TD3's)
     :param _init_setup_model: whether to build the networks at creation
@@ -240,6 +266,7 @@ class EADRL(DRL):
         handoff_steps: int = 0,
         actor_release_steps: int | None = None,
         final_regression_weight: float = 0.0,
+        release_explorer: bool = False,
         function_learning_update: FunctionLearningUpdate = "classic",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -261,10 +288,6 @@ class EADRL(DRL):
             raise ValueError(f"state_partition must be one of {_STATE_PARTITION_MODES}, got {state_partition!r}")
         if classic_actions not in _CLASSIC_ACTION_MODES:
             raise ValueError(f"classic_actions must be one of {_CLASSIC_ACTION_MODES}, got {classic_actions!r}")
-        if function_learning_update not in _FUNCTION_LEARNING_UPDATES:
-            raise ValueError(
-                f"function_learning_update must be one of {_FUNCTION_LEARNING_UPDATES}, got {function_learning_update!r}"
-            )
         for name, value in [
             ("min_function_learning_steps", min_function_learning_steps),
             ("max_function_learning_steps", max_function_learning_steps),
@@ -291,16 +314,7 @@ class EADRL(DRL):
         check_finite("critic_loss_tolerance", critic_loss_tolerance, 0.0)
         check_finite("function_learning_classic_fraction", function_learning_classic_fraction, 0.0, 1.0)
         check_finite("classic_mix_fraction", classic_mix_fraction, 0.0, 1.0)
-        check_finite("final_regression_weight", final_regression_weight, 0.0, 1.0)
-        if final_regression_weight >= 1.0:
-            raise ValueError(
-                f"final_regression_weight must be below 1 (1 never releases the actor), got {final_regression_weight}"
-            )
-        if final_regression_weight > 0.0 and function_learning_update != "classic":
-            raise ValueError(
-                "final_regression_weight needs function_learning_update='classic' (the 'td3' update has no regression), "
-                f"got {function_learning_update!r}"
-            )
+        _check_update_settings(function_learning_update, final_regression_weight, release_explorer)
         super().__init__(
             policy=policy,
             env=env,
@@ -347,6 +361,7 @@ class EADRL(DRL):
         self.handoff_steps = int(handoff_steps)
         self.actor_release_steps = None if actor_release_steps is None else int(actor_release_steps)
         self.final_regression_weight = float(final_regression_weight)
+        self.release_explorer = release_explorer
         self.function_learning_update: FunctionLearningUpdate = function_learning_update
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
@@ -372,6 +387,9 @@ class EADRL(DRL):
 
     def _setup_model(self) -> None:
         super()._setup_model()
+        if self.release_explorer:
+            self._check_project_policy("release_explorer")
+            self.policy.add_explorer_actor()  # replaced by a copy of the actor at the switch
         if self.classifier is None:  # a loaded model keeps its classifier
             self.classifier = self._build_classifier()
         if self.switch_step is None and self.max_function_learning_steps == 0:
@@ -415,6 +433,12 @@ class EADRL(DRL):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_state_ids", "_state_ids_of", "_action_ids", "_next_state_ids"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()
+        if self.release_explorer:
+            state_dicts.append("policy.explorer_actor.optimizer")
+        return state_dicts, variables
 
     def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
         """SB3's ``save``, keeping a copy of the VecNormalize observation statistics (see the class docstring)."""
@@ -544,7 +568,9 @@ class EADRL(DRL):
             self._state_ids = self.classifier.observe_states(self._classifier_obs())
             self._state_ids_of = self._last_obs  # type: ignore[assignment]
         progress = self._handoff_progress()
-        if progress >= 1.0:
+        if progress >= 1.0 and self._explorer_acts() and self.num_timesteps >= learning_starts:
+            action, buffer_action = self._explorer_action(action_noise)
+        elif progress >= 1.0:
             action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
         else:
             buffer_action = self._classic_behaviour(learning_starts, n_envs)
@@ -556,6 +582,21 @@ class EADRL(DRL):
             action = self.policy.unscale_action(buffer_action)
         self._action_ids = self.classifier.observe_actions(buffer_action)
         return action, buffer_action
+
+    def _explorer_acts(self) -> bool:
+        """Whether the rollouts act with the explorer now: during the release, with ``release_explorer``."""
+        return self.release_explorer and self.stage == 2 and self._release() < 1.0
+
+    def _explorer_action(self, action_noise: ActionNoise | None) -> tuple[np.ndarray, np.ndarray]:
+        """The explorer's action on the current observations, with the exploration noise: (env action, scaled)."""
+        explorer = self.policy.explorer_actor
+        assert explorer is not None and self._last_obs is not None
+        obs, _ = self.policy.obs_to_tensor(self._last_obs)
+        with th.no_grad():
+            scaled = explorer(obs).cpu().numpy()
+        if action_noise is not None:
+            scaled = np.clip(scaled + action_noise(), -1.0, 1.0)
+        return self.policy.unscale_action(scaled), scaled
 
     def _store_transition(
         self,
@@ -614,11 +655,7 @@ class EADRL(DRL):
         pool.classic_fraction = self.classic_share
         pool.set_classic_tables(self.classifier.states.states, self.classifier.actions.points)
         updates_before = self._n_updates
-        release = 0.0 if stage == 1 else 1.0
-        release_steps = self.switch_step if self.actor_release_steps is None else self.actor_release_steps
-        if stage == 2 and release_steps:
-            release = (self.num_timesteps - cast(int, self.switch_step)) / release_steps
-        release = min(release, 1.0 - self.final_regression_weight)
+        release = self._release()
         if self.function_learning_update == "classic" and release < 1.0:
             self._train_on_classic_actions(gradient_steps, batch_size, release)
         else:
@@ -632,15 +669,26 @@ class EADRL(DRL):
             self._window_loss_sum += critic_loss
             self._window_loss_count += 1
 
+    def _release(self) -> float:
+        """Share of TD3's loss in the actor's loss now: 0 in stage 1, rising to 1 - ``final_regression_weight`` over
+        the release."""
+        if self.stage == 1:
+            return 0.0
+        release_steps = self.switch_step if self.actor_release_steps is None else self.actor_release_steps
+        release = (self.num_timesteps - cast(int, self.switch_step)) / release_steps if release_steps else 1.0
+        return min(release, 1.0 - self.final_regression_weight)
+
     def _train_on_classic_actions(self, gradient_steps: int, batch_size: int, release: float) -> None:
         """TD3's update with the actor regressing onto the best classic action: in stage 1 (``release`` 0) with the
         critic bootstrapping on snapped actions, after the switch blended with TD3's actor loss by ``release`` in
-        [0, 1) (see the class docstring)."""
+        [0, 1), and the explorer on TD3's loss (see the class docstring)."""
         assert self.classifier is not None
         self.policy.set_training_mode(True)
-        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        explorer = self.policy.explorer_actor if release > 0.0 else None
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        self._update_learning_rate(optimizers if explorer is None else [*optimizers, explorer.optimizer])
         points = th.as_tensor(self.classifier.actions.points, device=self.device)  # (M, A), scaled
-        actor_losses, critic_losses = [], []
+        actor_losses, critic_losses, explorer_losses = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             data = self.pool.sample(batch_size, env=self._vec_normalize_env)
@@ -675,6 +723,12 @@ class EADRL(DRL):
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
                 self.actor.optimizer.step()
+                if explorer is not None:
+                    explorer_loss = -self.critic.q1_forward(data.observations, explorer(data.observations)).mean()
+                    explorer_losses.append(explorer_loss.item())
+                    explorer.optimizer.zero_grad()
+                    explorer_loss.backward()
+                    explorer.optimizer.step()
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
                 polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
@@ -682,6 +736,8 @@ class EADRL(DRL):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if actor_losses:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
+        if explorer_losses:
+            self.logger.record("train/explorer_loss", np.mean(explorer_losses))
         self.logger.record("train/critic_loss", np.mean(critic_losses))
 
     def _reset_switch_window(self) -> None:
@@ -726,6 +782,8 @@ class EADRL(DRL):
         """Enter the optimisation learning stage."""
         self.switch_step = self.num_timesteps
         self.switch_reason = reason
+        if self.release_explorer:
+            self.policy.add_explorer_actor()  # the explorer starts from the actor at the switch
         if getattr(self, "_logger", None) is not None:  # not yet configured when switching in _setup_model
             self.logger.record("eadrl/switch_step", self.switch_step)
             self.logger.record("eadrl/switch_reason", reason)
