@@ -119,3 +119,10 @@ def test_the_explorer_and_its_optimiser_are_saved_and_loaded(tmp_path: Path) -> 
 def test_bad_explorer_settings_are_clear_errors(kwargs: dict[str, Any], message: str) -> None:
     with pytest.raises(ValueError, match=message):
         tiny_eadrl(RiskCountEnv(), **kwargs)
+
+
+def test_the_explorer_needs_the_projects_policy() -> None:
+    from stable_baselines3.td3.policies import MlpPolicy as SB3MlpPolicy
+
+    with pytest.raises(ValueError, match="release_explorer needs a policy of eadrl"):
+        EADRL(SB3MlpPolicy, RiskCountEnv(), release_explorer=True, policy_kwargs={"net_arch": [8]}, device="cpu")
