@@ -892,3 +892,79 @@ def update_segments(
         out[4, v] = max(to_go + row[6], 0.0)
         out[5, v] = math.hypot(goal_m[v, 0] - north, goal_m[v, 1] - east)
         past_final[v] = segment[v] == last_segment[v] and to_go <= 0.0
+
+
+@_jit
+def screen_targets(
+    rng: np.random.Generator,
+    attempts: int,
+    kind: int,
+    operands: tuple[int, int, NDArray[np.float64], NDArray[np.float64]],
+    ego: tuple[float, float],
+    tracks: NDArray[np.float64],
+    draws: NDArray[np.float64],
+) -> tuple[int, int]:
+    """The encounter generator's target draws up to the first that its screen keeps
+    (:meth:`~eadrl.envs.maritime.generator.EncounterGenerator._draw_target` without building the target): the same
+    draws from ``rng`` (numba's Generator gives numpy's values), the same screen on plain floats.
+
+    :param rng: the generator's random generator, advanced in place
+    :param attempts: most candidates to draw
+    :param kind: the pair kind's index in ``operands``' table, or -1 to draw one of the first ``n_random`` per candidate
+    :param operands: (``n_random``, index of the slow vessel's kind, (K, 4) table of the kinds' intersection angle
+        [deg] and speed-ratio ranges (the slow vessel's: its speed range [m/s]), (8,) conflict-time range [s],
+        miss-distance range [m], smallest start separation [m], smallest target-target DCPA [m], screen tolerance,
+        CPA horizon [s])
+    :param ego: the ego's course [rad] and speed [m/s]
+    :param tracks: (P, 4) start north, east [m] and velocity north, east [m/s] of the ego (row 0) and the placed targets
+    :param draws: (5,) receives the kept candidate's standard uniforms in draw order (conflict time, intersection angle
+        or slow speed, speed ratio except for the slow vessel, miss distance, its side)
+    :return: (candidates drawn, the kept candidate's kind index, or -1 if every one was screened out)
+    """
+    n_random, slow, table, limits = operands
+    time_low, time_high, miss_low, miss_high, min_separation, min_dcpa, tolerance, horizon = limits
+    ego_course, ego_speed = ego
+    start_north0, start_east0, ego_north, ego_east = tracks[0, 0], tracks[0, 1], tracks[0, 2], tracks[0, 3]
+    used = 0
+    while used < attempts:
+        used += 1
+        k = kind if kind >= 0 else rng.integers(0, n_random)
+        count = 4 if k == slow else 5
+        for d in range(count):
+            draws[d] = rng.random()
+        time_s = time_low + (time_high - time_low) * draws[0]
+        low, high = table[k, 0], table[k, 1]
+        if k == slow:
+            intersection, speed = 0.0, low + (high - low) * draws[1]
+        else:
+            intersection = low + (high - low) * draws[1]
+            speed = ego_speed * (table[k, 2] + (table[k, 3] - table[k, 2]) * draws[2])
+        miss = (miss_low + (miss_high - miss_low) * draws[count - 2]) * (1.0 if draws[count - 1] < 0.5 else -1.0)
+        course = ego_course + math.radians(intersection)
+        north, east = speed * math.cos(course), speed * math.sin(course)
+        rel_north, rel_east = north - ego_north, east - ego_east
+        rel_speed = math.hypot(rel_north, rel_east)
+        if rel_speed == 0.0:
+            return used, k
+        offset = miss / rel_speed
+        start_north = start_north0 + ((ego_north - north) * time_s - offset * rel_east)
+        start_east = start_east0 + ((ego_east - east) * time_s + offset * rel_north)
+        rejected = False
+        for p in range(tracks.shape[0]):
+            gap_north, gap_east = start_north - tracks[p, 0], start_east - tracks[p, 1]
+            if math.hypot(gap_north, gap_east) < min_separation - tolerance:
+                rejected = True
+                break
+            if p > 0:
+                closing_north, closing_east = north - tracks[p, 2], east - tracks[p, 3]
+                speed_sq = closing_north * closing_north + closing_east * closing_east
+                if speed_sq == 0.0:
+                    continue
+                tcpa = -(gap_north * closing_north + gap_east * closing_east) / speed_sq
+                dcpa = math.hypot(gap_north + tcpa * closing_north, gap_east + tcpa * closing_east)
+                if tolerance <= tcpa <= horizon - tolerance and dcpa < min_dcpa - tolerance:
+                    rejected = True
+                    break
+        if not rejected:
+            return used, k
+    return used, -1

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from eadrl.envs.maritime.compiled import require_numba, screen_targets
 from eadrl.envs.maritime.geometry import bearing_rad, heading_vector, wrap_angle_rad
 from eadrl.envs.maritime.scenario import Manoeuvre, Role, Scenario, VesselSpec
 
@@ -28,6 +29,8 @@ ADVERSE_KINDS: tuple[str, ...] = ("ignores_colregs", "sudden_course_change", "sl
 #: Prefix of the scenario name of adverse encounters, e.g. ``"adverse/ignores_colregs"``.
 ADVERSE_PREFIX = "adverse/"
 _PAIR_KINDS: tuple[str, ...] = ENCOUNTER_KINDS[:4]
+#: the kinds a target of a pair can have, in the order of the compiled screen's table (the slow vessel last)
+_KERNEL_KINDS: tuple[str, ...] = (*_PAIR_KINDS, "overtaken", "slow_on_path")
 
 
 def _check_range(name: str, value: tuple[float, float], low: float = -math.inf, high: float = math.inf) -> None:
@@ -246,9 +249,12 @@ class EncounterGenerator:
     ``name`` is the kind, prefixed with ``"adverse/"`` for adverse kinds.
 
     :param config: ranges; None = defaults
+    :param compiled: draw and screen the targets' candidates in a compiled kernel (needs numba): the same draws
+        and scenarios, faster
+    :raises ValueError: a bad config, or ``compiled`` without numba
     """
 
-    def __init__(self, config: GeneratorConfig | None = None) -> None:
+    def __init__(self, config: GeneratorConfig | None = None, compiled: bool = False) -> None:
         self.config = cfg = GeneratorConfig() if config is None else config
         if not isinstance(cfg, GeneratorConfig):
             raise ValueError(f"config: expected a GeneratorConfig or None, got {type(cfg).__name__}")
@@ -260,6 +266,17 @@ class EncounterGenerator:
             "overtaking": (cfg.overtaking_intersection_deg, cfg.overtaking_speed_ratio_range),
             "overtaken": (cfg.overtaking_intersection_deg, cfg.overtaken_speed_ratio_range),
         }
+        if compiled:
+            require_numba("EncounterGenerator(compiled=True)")
+        #: whether the targets' draws and screen run in the compiled kernel (:func:`screen_targets`)
+        self.compiled = compiled
+        table = np.array([(*self._ranges[kind][0], *self._ranges[kind][1]) for kind in _KERNEL_KINDS[:-1]])
+        slow_row = (*cfg.slow_vessel_speed_range_m_s, math.nan, math.nan)
+        limits = np.array(
+            (*cfg.time_to_conflict_range_s, *cfg.dcpa_offset_range_m, cfg.min_start_separation_m,
+             cfg.min_target_target_dcpa_m, _SCREEN_TOLERANCE, 2.0 * cfg.time_to_conflict_range_s[1])
+        )  # fmt: skip
+        self._screen_operands = (len(_PAIR_KINDS), len(_KERNEL_KINDS) - 1, np.vstack((table, slow_row)), limits)
 
     @staticmethod
     def valid_kinds() -> tuple[str, ...]:
@@ -341,15 +358,8 @@ class EncounterGenerator:
                 first = "slow_on_path"
         for number in range(1, count):
             adverse = number == 1 and kind in ADVERSE_KINDS
-            for _ in range(cfg.max_attempts):
-                pair_kind = first if number == 1 and first is not None else _choice(rng, _PAIR_KINDS)
-                try:
-                    time_s, target = self._draw_target(rng, ego, pair_kind, kind if adverse else None, targets)
-                    break
-                except _Rejected:
-                    continue
-            else:
-                raise _Rejected
+            fixed = first if number == 1 else None
+            pair_kind, time_s, target = self._next_target(rng, ego, fixed, kind if adverse else None, targets)
             target.name = f"target_{number}"
             targets.append(target)
             conflict_times.append(time_s)
@@ -372,21 +382,81 @@ class EncounterGenerator:
             description=description,
         )
 
+    def _next_target(
+        self,
+        rng: np.random.Generator,
+        ego: _Track,
+        fixed_kind: str | None,
+        adverse_kind: str | None,
+        placed: list[_Track],
+    ) -> tuple[str, float, _Track]:
+        """(pair kind, conflict time [s], target) of the next target, from up to ``max_attempts`` candidates: each of
+        kind ``fixed_kind`` (None: drawn from the pair kinds), the first that :meth:`_draw_target` accepts.
+
+        :raises _Rejected: if none is accepted
+        """
+        attempts = self.config.max_attempts
+        if self.compiled and adverse_kind != "sudden_course_change":  # the same candidates, screened in the kernel
+            tracks = np.array([track.kinematics for track in (ego, *placed)])
+            draws = np.empty(5)
+            fixed = -1 if fixed_kind is None else _KERNEL_KINDS.index(fixed_kind)
+            while attempts > 0:
+                used, index = screen_targets(
+                    rng, attempts, fixed, self._screen_operands, (ego.course_rad, ego.speed_m_s), tracks, draws
+                )
+                attempts -= used
+                if index < 0:
+                    break
+                pair_kind = _KERNEL_KINDS[index]
+                time_s, placement = self._placement(ego, pair_kind, False, draws[: _draw_count(pair_kind)].tolist())
+                try:
+                    return pair_kind, time_s, self._build_target(rng, ego, pair_kind, adverse_kind, placed, time_s, placement)
+                except _Rejected:
+                    continue
+            raise _Rejected
+        for _ in range(attempts):
+            pair_kind = fixed_kind if fixed_kind is not None else _choice(rng, _PAIR_KINDS)
+            try:
+                return pair_kind, *self._draw_target(rng, ego, pair_kind, adverse_kind, placed)
+            except _Rejected:
+                continue
+        raise _Rejected
+
     def _draw_target(
         self, rng: np.random.Generator, ego: _Track, pair_kind: str, adverse_kind: str | None, placed: list[_Track]
     ) -> tuple[float, _Track]:
         """(conflict time [s], target) of one target compatible with the ego and the ``placed`` targets;
         ``adverse_kind`` makes it the adverse vessel.
 
-        Most draws fail the compatibility check, so it comes before the set-A classification of a target that is not
-        turning suddenly (neither check draws: the draws and the outcome are those of the other order), and a
-        screen on plain floats rejects most of them before the target is built.
+        Most draws fail the compatibility check, so a screen on plain floats rejects most of them before the target is
+        built (:meth:`_surely_incompatible`).
         """
-        time_s = _uniform(rng, self.config.time_to_conflict_range_s)
         sudden = adverse_kind == "sudden_course_change"
-        placement = self._draw_placement(rng, ego, pair_kind, sudden)
+        draws = rng.random(_draw_count(pair_kind)).tolist()
+        time_s, placement = self._placement(ego, pair_kind, sudden, draws)
         if not sudden and self._surely_incompatible(ego, placed, time_s, *placement):
             raise _Rejected
+        return time_s, self._build_target(rng, ego, pair_kind, adverse_kind, placed, time_s, placement)
+
+    def _build_target(
+        self,
+        rng: np.random.Generator,
+        ego: _Track,
+        pair_kind: str,
+        adverse_kind: str | None,
+        placed: list[_Track],
+        time_s: float,
+        placement: tuple[float, float, float],
+    ) -> _Track:
+        """The target of a candidate that passed the screen, checked exactly; ``adverse_kind`` makes it the adverse
+        vessel.
+
+        The compatibility check comes before the set-A classification of a target that is not turning suddenly
+        (neither check draws: the draws and the outcome are those of the other order).
+
+        :raises _Rejected: the exact checks fail
+        """
+        sudden = adverse_kind == "sudden_course_change"
         target = self._place_target(ego, pair_kind, time_s, *placement)
         if not sudden:
             self._check_compatible(target, ego, placed)
@@ -400,22 +470,25 @@ class EncounterGenerator:
             target.colregs_compliant = False
             target.label += f", turns {math.degrees(turn.heading_change_rad):+.0f} deg at t={turn.time_s:.0f} s"
             self._check_compatible(target, ego, placed)
-        return time_s, target
+        return target
 
-    def _draw_placement(
-        self, rng: np.random.Generator, ego: _Track, pair_kind: str, sudden: bool
-    ) -> tuple[float, float, float]:
-        """The draws that place a target: (intersection angle [deg], speed [m/s], signed nominal miss distance [m])."""
+    def _placement(
+        self, ego: _Track, pair_kind: str, sudden: bool, draws: list[float]
+    ) -> tuple[float, tuple[float, float, float]]:
+        """A candidate target from its standard uniform draws (conflict time, intersection angle or the slow vessel's
+        speed, speed ratio except for the slow vessel, miss distance, its side): (conflict time [s], (intersection
+        angle [deg], speed [m/s], signed nominal miss distance [m]))."""
         cfg = self.config
+        time_s = _scaled(cfg.time_to_conflict_range_s, draws[0])
         if pair_kind == "slow_on_path":
-            intersection_deg, speed = 0.0, _uniform(rng, cfg.slow_vessel_speed_range_m_s)
+            intersection_deg, speed = 0.0, _scaled(cfg.slow_vessel_speed_range_m_s, draws[1])
         else:
             angle_range, ratio_range = self._ranges[pair_kind]
-            intersection_deg = _uniform(rng, angle_range)
-            speed = ego.speed_m_s * _uniform(rng, ratio_range)
+            intersection_deg = _scaled(angle_range, draws[1])
+            speed = ego.speed_m_s * _scaled(ratio_range, draws[2])
         miss_range = cfg.sudden_initial_dcpa_range_m if sudden else cfg.dcpa_offset_range_m
-        miss_m = _uniform(rng, miss_range) * (1.0 if rng.random() < 0.5 else -1.0)
-        return intersection_deg, speed, miss_m
+        miss_m = _scaled(miss_range, draws[-2]) * (1.0 if draws[-1] < 0.5 else -1.0)
+        return time_s, (intersection_deg, speed, miss_m)
 
     def _surely_incompatible(
         self, ego: _Track, placed: list[_Track], time_s: float, intersection_deg: float, speed: float, miss_m: float
@@ -530,11 +603,20 @@ class EncounterGenerator:
                     raise _Rejected
 
 
-def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
-    """``rng.uniform(*bounds)`` (the same draw and value: low + (high - low) * a standard uniform) without its
-    argument handling."""
+def _draw_count(pair_kind: str) -> int:
+    """Standard uniforms a candidate target of ``pair_kind`` draws (:meth:`EncounterGenerator._placement`)."""
+    return 4 if pair_kind == "slow_on_path" else 5
+
+
+def _scaled(bounds: tuple[float, float], draw: float) -> float:
+    """A standard uniform ``draw`` scaled to ``bounds`` as ``rng.uniform`` scales it: low + (high - low) * draw."""
     low = bounds[0]
-    return low + (bounds[1] - low) * rng.random()
+    return low + (bounds[1] - low) * draw
+
+
+def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
+    """``rng.uniform(*bounds)`` (the same draw and value) without its argument handling."""
+    return _scaled(bounds, rng.random())
 
 
 def _choice(rng: np.random.Generator, options: tuple[str, ...]) -> str:

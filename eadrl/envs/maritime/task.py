@@ -328,7 +328,7 @@ class MaritimeTask(NavigationTask):
         super().__init__(config)
         cfg = self.config
         self.model = SUPPLY_VESSEL
-        self.generator = EncounterGenerator(cfg.generator_config())
+        self.generator = EncounterGenerator(cfg.generator_config(), compiled=use_compiled(cfg.kernels))
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()

@@ -7,12 +7,15 @@ import math
 import numpy as np
 import pytest
 
+from eadrl.envs.maritime import compiled
+from eadrl.envs.maritime import generator as generator_module
 from eadrl.envs.maritime.generator import (
     _PAIR_KINDS,
     ADVERSE_KINDS,
     ENCOUNTER_KINDS,
     EncounterGenerator,
     GeneratorConfig,
+    _draw_count,
     _Rejected,
     _Track,
 )
@@ -248,6 +251,30 @@ def test_the_float_screen_changes_no_scenario(kind: str, monkeypatch: pytest.Mon
     assert screened == exact
 
 
+@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("kind", [*ENCOUNTER_KINDS, *ADVERSE_KINDS, None])
+def test_the_compiled_screen_gives_the_same_scenarios_and_draws(kind: str | None, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``compiled=True`` draws and screens the candidates in the kernel: every scenario and the generator state after
+    it are those of the Python path (kind None: the mix of kinds and vessel counts an env draws)."""
+    calls = []
+    kernel_function = generator_module.screen_targets
+    monkeypatch.setattr(generator_module, "screen_targets", lambda *args: calls.append(1) or kernel_function(*args))
+    python, kernel = EncounterGenerator(), EncounterGenerator(compiled=True)
+    for seed in range(20):
+        n_vessels = None if kind is None else 2 + seed % 5
+        python_rng, kernel_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+        expected = python.sample(python_rng, kind, n_vessels)
+        assert _scenario_key(kernel.sample(kernel_rng, kind, n_vessels)) == _scenario_key(expected), (kind, seed)
+        assert kernel_rng.bit_generator.state == python_rng.bit_generator.state
+    assert len(calls) >= 20  # the kernel drew the candidates
+
+
+def test_the_compiled_screen_needs_numba(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(compiled, "AVAILABLE", False)
+    with pytest.raises(ValueError, match=r"EncounterGenerator\(compiled=True\) needs numba"):
+        EncounterGenerator(compiled=True)
+
+
 def test_the_float_screen_rejects_only_what_the_exact_check_rejects() -> None:
     """Against placed vessels of generated scenes, every candidate the screen drops fails the exact check."""
     generator = EncounterGenerator()
@@ -257,8 +284,7 @@ def test_the_float_screen_rejects_only_what_the_exact_check_rejects() -> None:
         ego, *placed = (_Track(v.name, *motion(v)) for v in generator.sample(scene_rng, "multi", n_vessels=4).vessels)
         for _ in range(50):
             pair_kind = _PAIR_KINDS[int(rng.integers(len(_PAIR_KINDS)))]
-            time_s = float(rng.uniform(*generator.config.time_to_conflict_range_s))
-            placement = generator._draw_placement(rng, ego, pair_kind, sudden=False)
+            time_s, placement = generator._placement(ego, pair_kind, False, rng.random(_draw_count(pair_kind)).tolist())
             if generator._surely_incompatible(ego, placed, time_s, *placement):
                 screened_out += 1
                 target = generator._place_target(ego, pair_kind, time_s, *placement)
