@@ -928,7 +928,7 @@ def screen_targets(
     used = 0
     while used < attempts:
         used += 1
-        k = kind if kind >= 0 else rng.integers(0, n_random)
+        k = kind if kind >= 0 else int(rng.integers(0, n_random))
         count = 4 if k == slow else 5
         for d in range(count):
             draws[d] = rng.random()
