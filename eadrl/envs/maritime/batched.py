@@ -833,8 +833,17 @@ class BatchedSeaEnv(VectorEnv):
 
 
 def _sum_of_active(rewards: NDArray[np.float64], active: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """(B,) per row the sum of the active agents' rewards, added as ``rewards[active].sum()`` adds them (numpy's
-    summation order depends on the number of terms, so each row is summed over exactly its active entries)."""
+    """(B,) per row the sum of the active agents' rewards, added as ``rewards[active].sum()`` adds them.
+
+    numpy adds fewer than 8 terms one after the other from 0.0 (its pairwise summation starts at 8), so with fewer
+    than 8 agents the columns are added in turn, an inactive one as 0.0 (which changes no partial sum: one that
+    starts at +0.0 is never -0.0); with more, each row is summed over exactly its active entries.
+    """
+    if rewards.shape[1] < 8:
+        total = np.zeros(len(rewards))
+        for column, acting in zip(rewards.T, active.T, strict=True):
+            total += np.where(acting, column, 0.0)
+        return total
     counts = active.sum(axis=1)
     packed = np.take_along_axis(rewards, np.argsort(~active, axis=1, kind="stable"), axis=1)  # active ones first
     total = np.zeros(len(rewards))

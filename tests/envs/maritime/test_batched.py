@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import eadrl  # noqa: F401  (registers the ids)
 from eadrl.envs.common.vec_env import VectorEnvAdapter
 from eadrl.envs.maritime.autopilot import SUPPLY_VESSEL_GAINS, HeadingSpeedAutopilot
-from eadrl.envs.maritime.batched import BatchedSeaEnv, batches, max_vessels_of
+from eadrl.envs.maritime.batched import BatchedSeaEnv, _sum_of_active, batches, max_vessels_of
 from eadrl.envs.maritime.colregs import ColregsMonitor, StackedColregsMonitor, classify_encounters_of
 from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
@@ -304,6 +304,18 @@ def _fleet(n: int, rng: np.random.Generator) -> FleetDynamics:
     state[:, :2], state[:, 2], state[:, 3] = rng.uniform(-3000, 3000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(3, 8, n)
     fleet.reset(state)
     return fleet
+
+
+@pytest.mark.parametrize("n_agents", [1, 3, 5, 7, 8, 12])
+def test_joint_rewards_add_the_active_agents_as_numpy_adds_them(n_agents: int) -> None:
+    """The joint reward of every scene is ``rewards[active].sum()`` of its row bit for bit, -0.0 and magnitudes far
+    apart included, on both sides of numpy's pairwise summation (8 terms)."""
+    rng = np.random.default_rng(n_agents)
+    rewards = rng.normal(size=(4000, n_agents)) * 10.0 ** rng.integers(-8, 9, size=(4000, n_agents))
+    rewards[rng.random(rewards.shape) < 0.1] = -0.0
+    active = rng.random(rewards.shape) < 0.7
+    expected = np.array([row[mask].sum() for row, mask in zip(rewards, active, strict=True)])
+    np.testing.assert_array_equal(bits(_sum_of_active(rewards, active)), bits(expected))
 
 
 def test_stacked_fleet_advances_each_scene_exactly_as_its_own_fleet() -> None:
