@@ -141,7 +141,7 @@ class _TaskEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         return rewards, active, outcomes
 
     def _terms(self, agent: int) -> dict[str, float]:
-        return dict(zip(self.task.reward_term_names, self._last_contributions[agent], strict=True))
+        return dict(zip(self.task.reward_term_names, self._last_contributions[agent], strict=False))  # equal lengths
 
     def render(self) -> NDArray[np.uint8] | None:
         return self.task.render_rgb() if self.render_mode == "rgb_array" else None

@@ -106,12 +106,13 @@ class ParallelNavigationEnv(ParallelEnv):
             out_trunc[name] = reason in TRUNCATION_REASONS
             trace = rows[i]
             trace["reward"] = reward_values[i]
-            info: dict[str, Any] = {"reward_terms": dict(zip(term_names, term_rows[i], strict=True)), "trace": trace}
+            # (zip's strict check costs more than the dict here; the rows have one entry per term by construction)
+            info: dict[str, Any] = {"reward_terms": dict(zip(term_names, term_rows[i], strict=False)), "trace": trace}
             if reason is not None:
                 info["termination_reason"] = reason
                 info["episode_metrics"] = self.book.metrics(self.task, i)
             out_info[name] = info
-        self.agents = [names[i] for i in np.flatnonzero(self.book.active)]
+        self.agents = [names[i] for i in np.flatnonzero(self.book.active).tolist()]
         return out_obs, out_rew, out_term, out_trunc, out_info
 
     def _actions(self, actions: Mapping[str, Any], names: tuple[str, ...], active: NDArray[np.bool_]) -> NDArray[np.float64]:

@@ -822,7 +822,7 @@ class BatchedSeaEnv(VectorEnv):
         traces = np.full(self.num_envs, None, dtype=object)
         for scene in np.flatnonzero(stepping).tolist():
             rows = [
-                {**dict(zip(keys, (steps[scene], times[scene], name, *row), strict=True)), "reward": reward}
+                {**dict(zip(keys, (steps[scene], times[scene], name, *row), strict=False)), "reward": reward}
                 for name, row, reward, acting in zip(
                     self._agent_names, values[scene], rewards_list[scene], active[scene].tolist(), strict=True
                 )

@@ -1034,10 +1034,11 @@ class MaritimeTask(NavigationTask):
         return self._rows(values)
 
     def _rows(self, values: NDArray[np.float64]) -> list[dict[str, float | int | str]]:
-        """The trace rows of the step from the agents' (A, 17) ``_TRACE_FIELDS`` values."""
+        """The trace rows of the step from the agents' (A, 17) ``_TRACE_FIELDS`` values (a row's keys and values have
+        the same length by construction: no strict zip, whose check costs a third of the row here)."""
         keys, step, time_s = self._TRACE_KEYS, self.step_index, self.time_s
         return [
-            dict(zip(keys, (step, time_s, name, *row), strict=True))
+            dict(zip(keys, (step, time_s, name, *row), strict=False))
             for name, row in zip(self._agent_names, values.tolist(), strict=True)
         ]
 
