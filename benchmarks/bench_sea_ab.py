@@ -8,6 +8,9 @@ load. Prints the median µs per step of each and the median of the per-chunk rat
     git worktree add /tmp/sea_old e4f8867
     OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/bench_sea_ab.py --old /tmp/sea_old --chunks 40 --steps 200
 
+``--scenes 64`` adds the batched env of 64 five-vessel scenes (``BatchedSeaEnv``, autoreset in the same step; µs
+per scene-step), for trees that have it.
+
 The envs are built from their classes (no ``gym.make`` wrappers). Absolute figures from a loaded machine mean
 little; the ratio is the result. ``--new-kernels numba`` builds the new tree's envs with ``kernels: numba`` (the
 compiled kernels; the first process compiles them, before the timing starts), ``--old-kernels numba`` the old
@@ -30,19 +33,24 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def load(tree: Path) -> tuple[ModuleType, ModuleType]:
-    """The sea env and scenario modules of the ``eadrl`` package in ``tree`` (a fresh import)."""
+def load(tree: Path) -> tuple[ModuleType, ModuleType, ModuleType | None]:
+    """The sea env, scenario and batched-env modules of the ``eadrl`` package in ``tree`` (a fresh import; None for
+    the batched env of a tree without one)."""
     for name in [m for m in sys.modules if m == "eadrl" or m.startswith("eadrl.")]:
         del sys.modules[name]
     sys.path.insert(0, str(tree))
     try:
         envs = importlib.import_module("eadrl.envs.maritime.envs")
         scenario = importlib.import_module("eadrl.envs.maritime.scenario")
+        try:
+            batched: ModuleType | None = importlib.import_module("eadrl.envs.maritime.batched")
+        except ModuleNotFoundError:
+            batched = None
     finally:
         sys.path.remove(str(tree))
     if not str(envs.__file__).startswith(str(tree)):
         raise RuntimeError(f"imported {envs.__file__}, not from {tree}")
-    return envs, scenario
+    return envs, scenario, batched
 
 
 def traffic_scene(scenario: ModuleType, rng: np.random.Generator, n_vessels: int) -> object:
@@ -60,9 +68,15 @@ def traffic_scene(scenario: ModuleType, rng: np.random.Generator, n_vessels: int
 
 
 def runners(
-    envs: ModuleType, scenario: ModuleType, steps: int, vessels: list[int], config: dict[str, str]
-) -> dict[str, Callable[[], None]]:
-    """Per env, a function that runs ``steps`` more steps of it (built with the config overrides ``config``)."""
+    modules: tuple[ModuleType, ModuleType, ModuleType | None],
+    steps: int,
+    vessels: list[int],
+    scenes: int,
+    config: dict[str, str],
+) -> dict[str, tuple[Callable[[], None], int]]:
+    """Per env, a function that runs ``steps`` more steps of it (built with the config overrides ``config``) and the
+    scene-steps of each of its steps (B for the batched env of ``scenes`` scenes, left out for 0 scenes)."""
+    envs, scenario, batched = modules
 
     def gym_env(cls: type) -> Callable[[], None]:
         env = cls(config=config)
@@ -94,11 +108,26 @@ def runners(
 
         return run
 
+    def batched_env(n: int) -> Callable[[], None]:
+        if batched is None:
+            raise RuntimeError("--scenes: the old tree has no batched sea env")
+        env = batched.BatchedSeaEnv(n, "eadrl/SeaMultiVessel-v0", config, autoreset_mode="SameStep")
+        env.reset(seed=0)
+        actions = np.zeros((n, env.single_action_space.shape[0]), dtype=np.float32)
+
+        def run() -> None:
+            for _ in range(steps):
+                env.step(actions)
+
+        return run
+
     out = {
-        "`eadrl/SeaEncounter-v0`": gym_env(envs.SeaEncounterEnv),
-        "`eadrl/SeaMultiVessel-v0` (5 controlled)": gym_env(envs.SeaMultiVesselEnv),
+        "`eadrl/SeaEncounter-v0`": (gym_env(envs.SeaEncounterEnv), 1),
+        "`eadrl/SeaMultiVessel-v0` (5 controlled)": (gym_env(envs.SeaMultiVesselEnv), 1),
     }
-    out.update({f"parallel env, traffic scene of {n}": parallel(n) for n in vessels})
+    out.update({f"parallel env, traffic scene of {n}": (parallel(n), 1) for n in vessels})
+    if scenes:
+        out[f"batched env of {scenes} `eadrl/SeaMultiVessel-v0` scenes (per scene-step)"] = (batched_env(scenes), scenes)
     return out
 
 
@@ -111,18 +140,21 @@ def main() -> None:
     parser.add_argument("--vessels", type=int, nargs="+", default=[5, 20], help="traffic scene sizes (parallel env)")
     parser.add_argument("--new-kernels", choices=("numpy", "numba"), help="the new tree's MaritimeConfig.kernels")
     parser.add_argument("--old-kernels", choices=("numpy", "numba"), help="the old tree's MaritimeConfig.kernels")
+    parser.add_argument(
+        "--scenes", type=int, default=0, help="also the batched env of this many five-vessel scenes (0: not run)"
+    )
     args = parser.parse_args()
     old_config = {} if args.old_kernels is None else {"kernels": args.old_kernels}
-    old = runners(*load(args.old.resolve()), args.steps, args.vessels, old_config)
+    old = runners(load(args.old.resolve()), args.steps, args.vessels, args.scenes, old_config)
     new_config = {} if args.new_kernels is None else {"kernels": args.new_kernels}
-    new = runners(*load(args.new.resolve()), args.steps, args.vessels, new_config)
+    new = runners(load(args.new.resolve()), args.steps, args.vessels, args.scenes, new_config)
     times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in old}
     for _ in range(args.chunks):
         for name in old:
-            for run, out in ((old[name], times[name][0]), (new[name], times[name][1])):
+            for (run, scene_steps), out in ((old[name], times[name][0]), (new[name], times[name][1])):
                 start = time.perf_counter()
                 run()
-                out.append((time.perf_counter() - start) / args.steps)
+                out.append((time.perf_counter() - start) / (args.steps * scene_steps))
     print(
         f"# {args.chunks} chunks of {args.steps} steps per env, old ({args.old}, config {old_config}) and new "
         f"({args.new}, config {new_config}) alternating"
