@@ -1,7 +1,8 @@
 """Optional compiled (numba) kernels of the sea simulator's step: the fleet dynamics' sub-step loop (with the
 velocities over ground), the pairwise risk and the COLREGs encounter classification (also fused into one
 :func:`sense` call with the masks of vessels gone), the observation, the COLREGs monitor, the reward terms, the
-guidance update and the trace values.
+guidance update and the trace values; and of its episode start: the encounter generator's target draws and screen
+(:func:`screen_targets`, which draws from the generator's own numpy Generator, so the scenarios stay the same).
 
 The numpy path (:class:`~eadrl.envs.maritime.dynamics.FleetDynamics`' fused matrix products) is the reference and the
 default; these kernels compute the same model in plain loops, one vessel at a time, and are switched on by

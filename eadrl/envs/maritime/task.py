@@ -328,15 +328,15 @@ class MaritimeTask(NavigationTask):
         super().__init__(config)
         cfg = self.config
         self.model = SUPPLY_VESSEL
-        self.generator = EncounterGenerator(cfg.generator_config(), compiled=use_compiled(cfg.kernels))
+        #: whether the step runs the compiled kernels (``config.kernels`` "numba", numba installed)
+        self.compiled = use_compiled(cfg.kernels)
+        self.generator = EncounterGenerator(cfg.generator_config(), compiled=self.compiled)
         # Built once from the (frozen) config, used at every reset.
         self._autopilot_gains, self._drift = cfg.autopilot_gains(), cfg.drift_model()
         self._colregs_settings = cfg.colregs_settings()
         self._dynamics: FleetDynamics | None = None  # the last episode's, reused for the same vessel models
         #: the encounter sectors of the classification (``colregs.thresholds``), as the monitor's
         self.colregs_thresholds: ColregsThresholds = self._colregs_settings.get("thresholds", ColregsThresholds())
-        #: whether the step runs the compiled kernels (``config.kernels`` "numba", numba installed)
-        self.compiled = use_compiled(cfg.kernels)
         self.fixed_scenario = scenario
         self._cases = scenario_cases(cfg.scenario)
         self._n_controlled = self._count_controlled()
