@@ -343,9 +343,10 @@ def test_kernel_choice_is_checked_and_falls_back_to_numpy_without_numba(monkeypa
         compiled.use_compiled("fortran")
     assert not compiled.use_compiled("numpy")
     monkeypatch.setattr(compiled, "AVAILABLE", False)
-    with pytest.warns(UserWarning, match="numba is not installed"):
+    with pytest.warns(UserWarning, match="numba is not installed") as warned:
         env = SeaEncounterEnv(config={"kernels": "numba"})
-    assert not env.task.compiled
+    assert len(warned) == 1  # the task decides once, for its step and its generator
+    assert not env.task.compiled and not env.task.generator.compiled
     with pytest.raises(ValueError, match=r"FleetDynamics\(compiled=True\) needs numba"):
         FleetDynamics([SUPPLY_VESSEL], compiled=True)
     with pytest.raises(ValueError, match=r"ColregsMonitor\(compiled=True\) needs numba"):
