@@ -67,30 +67,40 @@ def use_compiled(kernels: str) -> bool:
 
 
 @_jit
-def _features(z: NDArray[np.float64], left: NDArray[np.intp], right: NDArray[np.intp], abs_left: tuple[int, int]) -> None:
-    """Write the features ``p`` of the state ``z[:13]`` into ``z[13:]``: products of two rows (``|left|`` for the
-    pairs in ``abs_left``), then the cubic (the last pair times its right factor)."""
-    n_work, n_pairs = z.shape[0] - left.shape[0] - 1, left.shape[0]
-    for f in range(n_pairs):
-        factor = z[left[f]]
-        if abs_left[0] <= f < abs_left[1]:
-            factor = abs(factor)
-        z[n_work + f] = factor * z[right[f]]
-    z[n_work + n_pairs] = z[n_work + n_pairs - 1] * z[right[n_pairs - 1]]
-
-
-@_jit
-def _derivative(
+def _rhs(
     z: NDArray[np.float64],
-    rows: NDArray[np.intp],
-    cols: NDArray[np.intp],
-    values: NDArray[np.float64],
-    out: NDArray[np.float64],
+    products: tuple[NDArray[np.intp], NDArray[np.intp], tuple[int, int]],
+    form: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
+    slope: NDArray[np.float64],
 ) -> None:
-    """``out = A^T z`` for the nonzero entries ``A[rows, cols] = values`` of the quadratic form."""
-    out[:] = 0.0
+    """The right-hand side of every lane: the features ``p`` of the states ``z[:13]`` into ``z[13:]`` (products of
+    two rows, ``|left|`` for the pairs in ``abs_left``, then the cubic: the last pair times its right factor), then
+    ``slope = A^T z`` over the nonzero entries ``A[rows, cols]`` (values per lane), term by term in entry order.
+
+    :param z: (29, L) states and features of L lanes
+    :param products: the features' (15,) left and right rows and the pairs with a ``|left|`` factor
+    :param form: (K,) rows and columns of the entries and their (K, L) values
+    :param slope: (13, L) receives the right-hand side
+    """
+    left, right, abs_left = products
+    rows, cols, values = form
+    n_work, n_pairs, n_lanes = slope.shape[0], left.shape[0], z.shape[1]
+    for f in range(n_pairs):
+        a, b, target = left[f], right[f], n_work + f
+        if abs_left[0] <= f < abs_left[1]:
+            for lane in range(n_lanes):
+                z[target, lane] = abs(z[a, lane]) * z[b, lane]
+        else:
+            for lane in range(n_lanes):
+                z[target, lane] = z[a, lane] * z[b, lane]
+    last, cubic_factor = n_work + n_pairs - 1, right[n_pairs - 1]
+    for lane in range(n_lanes):
+        z[last + 1, lane] = z[last, lane] * z[cubic_factor, lane]
+    slope[:, :] = 0.0
     for e in range(rows.shape[0]):
-        out[cols[e]] += z[rows[e]] * values[e]
+        r, c = rows[e], cols[e]
+        for lane in range(n_lanes):
+            slope[c, lane] += z[r, lane] * values[e, lane]
 
 
 @_jit
@@ -114,6 +124,11 @@ def advance_fleets(
     [-pi, pi) and sway / yaw rate below 1e-150 flushed to 0; then every column's velocity and speed over ground.
     Vessel column j of every scene has the parameters of index j.
 
+    The moving vessels of all scenes are gathered into lanes, the columns of contiguous (rows, L) arrays, and
+    advanced together, each with its own parameters: every vessel gets the same operations in the same order as
+    alone, so the result does not depend on which vessels share a call (a scene of a batch is advanced bit for bit as
+    on its own), and the loops over the lanes run in SIMD.
+
     :param work: (S, 13, N) working arrays (rows of :mod:`eadrl.envs.maritime.dynamics`)
     :param integrators: (S, 2, N) autopilot integrators, stored multiplied by their gains
     :param heading_ref: (S, N) heading set-points [rad]
@@ -122,8 +137,9 @@ def advance_fleets(
     :param counts: (S,) vessels per scene (the columns beyond are skipped)
     :param n_steps: sub-steps
     :param dt_s: sub-step [s]
-    :param form: per column, the nonzero entries of the quadratic form A (29, 13): (N, K) rows, columns and values
-        (padded with zero values)
+    :param form: the nonzero entries of the columns' quadratic forms A (29, 13): (K,) rows and columns, the union over
+        the columns in row-major order, and their (K, N) values (0 where a column's A has none there: adding its zero
+        product changes no partial sum, which starts at +0.0 and is never -0.0)
     :param products: the features' (15,) left and right rows and the pairs with a ``|left|`` factor
     :param law: the autopilot's (N, 4, 4) feedback gains, (2, N) set-point gains, (N,) quadratic resistance, (4, N)
         lower and upper signal limits and (2, N) integration gains times ``dt_s``
@@ -132,65 +148,159 @@ def advance_fleets(
     :param ground: (S, N, 2) receives the velocities over ground ``R(psi) [u, v] + drift`` (north, east) [m/s] and
         (S, N) the speeds over ground [m/s] of the new states (all N columns)
     """
-    rows, cols, values = form
-    left, right, abs_left = products
-    feedback, reference_gains, quadratic_resistance, lower, upper, integration_gains = law
-    n_work = work.shape[1]
-    z = np.empty(n_work + left.shape[0] + 1)
-    start = np.empty(n_work)
-    total = np.empty(n_work)
-    slope = np.empty(n_work)
-    signal = np.empty(4)
-    base = np.empty(2)
-    x = np.empty(n_work)  # the vessel's column, contiguous while it is advanced
+    scene_of, column_of = _lanes(moving, counts)
+    x, held, setpoints, gains, limits, steps, lane_values = _gather(
+        work, integrators, heading_ref, speed_ref, scene_of, column_of, form[2], law, rate_step
+    )
+    n_work, n_lanes = x.shape
+    z = np.empty((n_work + products[0].shape[0] + 1, n_lanes))
+    rk4 = (np.empty((n_work, n_lanes)), np.empty((n_work, n_lanes)), np.empty((n_work, n_lanes)))  # start, total, slope
+    signal = np.empty((4, n_lanes))
+    lane_form = (form[0], form[1], lane_values)
+    for _ in range(n_steps):
+        _autopilot_step(x, held, setpoints, gains, limits, steps, signal)
+        _rk4_step(x, z, rk4, products, lane_form, dt_s)
     two_pi = 2.0 * math.pi
-    for s in range(work.shape[0]):
-        for j in range(counts[s]):
-            if not moving[s, j]:
-                continue
-            x[:] = work[s, :, j]
-            heading = x[2]
-            x[9] = math.cos(heading)
-            x[10] = math.cos(heading - 0.5 * math.pi)
-            # Set-point part of the unsaturated demands (the heading set-point within pi of the heading).
-            reference = heading + ((heading_ref[s, j] - heading + math.pi) % two_pi - math.pi)
-            u_ref = speed_ref[s, j]
-            base[0] = reference_gains[0, j] * reference
-            base[1] = reference_gains[1, j] * u_ref + quadratic_resistance[j] * abs(u_ref) * u_ref
-            for _ in range(n_steps):
-                for k in range(4):
-                    value = integrators[s, k, j] + base[k] if k < 2 else (reference if k == 2 else u_ref)
-                    for m in range(4):
-                        value += feedback[j, k, m] * x[2 + m]
-                    signal[k] = value
-                for c in range(2):
-                    demand = min(max(signal[c], lower[c, j]), upper[c, j])
-                    error = min(max(signal[2 + c], lower[2 + c, j]), upper[2 + c, j])
-                    if demand == signal[c] and error == signal[2 + c]:  # conditional integration
-                        integrators[s, c, j] += error * integration_gains[c, j]
-                    actuator = x[7 + c]
-                    x[7 + c] = min(max(demand, actuator - rate_step[c, j]), actuator + rate_step[c, j])
-                # RK4 with the actuators (and the drift) held.
-                start[:] = x
-                z[:n_work] = x
-                _features(z, left, right, abs_left)
-                _derivative(z, rows[j], cols[j], values[j], slope)
-                total[:] = slope
-                for factor, weight in ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)):
-                    for w in range(n_work):
-                        z[w] = start[w] + factor * dt_s * slope[w]
-                    _features(z, left, right, abs_left)
-                    _derivative(z, rows[j], cols[j], values[j], slope)
-                    for w in range(n_work):
-                        total[w] += weight * slope[w]
-                for w in range(n_work):
-                    x[w] = start[w] + (dt_s / 6.0) * total[w]
-            x[2] = (x[2] + math.pi) % two_pi - math.pi
-            for w in (4, 5):
-                if abs(x[w]) < 1e-150:
-                    x[w] = 0.0
-            work[s, :, j] = x
+    for lane in range(n_lanes):
+        s, j = scene_of[lane], column_of[lane]
+        x[2, lane] = (x[2, lane] + math.pi) % two_pi - math.pi
+        for w in (4, 5):
+            if abs(x[w, lane]) < 1e-150:
+                x[w, lane] = 0.0
+        for w in range(n_work):
+            work[s, w, j] = x[w, lane]
+        for c in range(2):
+            integrators[s, c, j] = held[c, lane]
     _ground_velocity(work, ground[0], ground[1])
+
+
+@_jit
+def _lanes(moving: NDArray[np.bool_], counts: NDArray[np.intp]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The (scene, column) of every moving vessel within its scene's count, scene by scene: the lanes."""
+    n_lanes = 0
+    for s in range(moving.shape[0]):
+        for j in range(counts[s]):
+            if moving[s, j]:
+                n_lanes += 1
+    scene_of, column_of = np.empty(n_lanes, dtype=np.intp), np.empty(n_lanes, dtype=np.intp)
+    lane = 0
+    for s in range(moving.shape[0]):
+        for j in range(counts[s]):
+            if moving[s, j]:
+                scene_of[lane], column_of[lane] = s, j
+                lane += 1
+    return scene_of, column_of
+
+
+@_jit
+def _gather(
+    work: NDArray[np.float64],
+    integrators: NDArray[np.float64],
+    heading_ref: NDArray[np.float64],
+    speed_ref: NDArray[np.float64],
+    scene_of: NDArray[np.intp],
+    column_of: NDArray[np.intp],
+    values: NDArray[np.float64],
+    law: tuple[NDArray[np.float64], ...],
+    rate_step: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:
+    """The lanes' states (with the cos/sin rows of their headings), integrators, set-points, and parameters of their
+    columns, contiguous along the lanes (the arguments as :func:`advance_fleets` takes them).
+
+    :return: (13, L) states, (2, L) integrators, (4, L) set-point parts of the demands (heading, speed) and the
+        set-points (the heading one within pi of the heading, the speed one), (4, 4, L) feedback gains, (4, 2, L)
+        signal limits, (4, L) integration gains and rate steps, (K, L) form values
+    """
+    feedback, reference_gains, quadratic_resistance, lower, upper, integration_gains = law
+    n_work, n_lanes = work.shape[1], scene_of.shape[0]
+    x, held, setpoints = np.empty((n_work, n_lanes)), np.empty((2, n_lanes)), np.empty((4, n_lanes))
+    gains, limits, steps = np.empty((4, 4, n_lanes)), np.empty((4, 2, n_lanes)), np.empty((4, n_lanes))
+    lane_values = np.empty((values.shape[0], n_lanes))
+    two_pi = 2.0 * math.pi
+    for lane in range(n_lanes):
+        s, j = scene_of[lane], column_of[lane]
+        for w in range(n_work):
+            x[w, lane] = work[s, w, j]
+        heading = x[2, lane]
+        x[9, lane] = math.cos(heading)
+        x[10, lane] = math.cos(heading - 0.5 * math.pi)
+        # Set-point part of the unsaturated demands (the heading set-point within pi of the heading).
+        reference = heading + ((heading_ref[s, j] - heading + math.pi) % two_pi - math.pi)
+        speed = speed_ref[s, j]
+        setpoints[0, lane] = reference_gains[0, j] * reference
+        setpoints[1, lane] = reference_gains[1, j] * speed + quadratic_resistance[j] * abs(speed) * speed
+        setpoints[2, lane], setpoints[3, lane] = reference, speed
+        for c in range(2):
+            held[c, lane] = integrators[s, c, j]
+            steps[c, lane], steps[2 + c, lane] = integration_gains[c, j], rate_step[c, j]
+        for k in range(4):
+            limits[k, 0, lane], limits[k, 1, lane] = lower[k, j], upper[k, j]
+            for m in range(4):
+                gains[k, m, lane] = feedback[j, k, m]
+        for e in range(values.shape[0]):
+            lane_values[e, lane] = values[e, j]
+    return x, held, setpoints, gains, limits, steps, lane_values
+
+
+@_jit
+def _autopilot_step(
+    x: NDArray[np.float64],
+    held: NDArray[np.float64],
+    setpoints: NDArray[np.float64],
+    gains: NDArray[np.float64],
+    limits: NDArray[np.float64],
+    steps: NDArray[np.float64],
+    signal: NDArray[np.float64],
+) -> None:
+    """One sub-step of every lane's autopilot, in place (the arrays of :func:`_gather`; ``signal`` scratch): the
+    demands within their magnitude limits (the integrators updated where neither saturates), then the actuators moved
+    towards them within their rate steps."""
+    n_lanes = x.shape[1]
+    for k in range(4):
+        for lane in range(n_lanes):
+            value = held[k, lane] + setpoints[k, lane] if k < 2 else setpoints[k, lane]
+            for m in range(4):
+                value += gains[k, m, lane] * x[2 + m, lane]
+            signal[k, lane] = value
+    for c in range(2):
+        for lane in range(n_lanes):
+            demand = min(max(signal[c, lane], limits[c, 0, lane]), limits[c, 1, lane])
+            error = min(max(signal[2 + c, lane], limits[2 + c, 0, lane]), limits[2 + c, 1, lane])
+            if demand == signal[c, lane] and error == signal[2 + c, lane]:  # conditional integration
+                held[c, lane] += error * steps[c, lane]
+            actuator = x[7 + c, lane]
+            x[7 + c, lane] = min(max(demand, actuator - steps[2 + c, lane]), actuator + steps[2 + c, lane])
+
+
+@_jit
+def _rk4_step(
+    x: NDArray[np.float64],
+    z: NDArray[np.float64],
+    rk4: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    products: tuple[NDArray[np.intp], NDArray[np.intp], tuple[int, int]],
+    form: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
+    dt_s: float,
+) -> None:
+    """One RK4 sub-step of ``dt_s`` of every lane's (13, L) state ``x``, in place, the actuators (and the drift) held
+    (``z`` and ``rk4``'s start, total and slope scratch; :func:`_rhs`'s ``products`` and ``form``)."""
+    start, total, slope = rk4
+    n_work, n_lanes = x.shape
+    for w in range(n_work):
+        for lane in range(n_lanes):
+            start[w, lane] = z[w, lane] = x[w, lane]
+    _rhs(z, products, form, slope)
+    total[:, :] = slope
+    for factor, weight in ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)):
+        for w in range(n_work):
+            for lane in range(n_lanes):
+                z[w, lane] = start[w, lane] + factor * dt_s * slope[w, lane]
+        _rhs(z, products, form, slope)
+        for w in range(n_work):
+            for lane in range(n_lanes):
+                total[w, lane] += weight * slope[w, lane]
+    for w in range(n_work):
+        for lane in range(n_lanes):
+            x[w, lane] = start[w, lane] + (dt_s / 6.0) * total[w, lane]
 
 
 @_jit

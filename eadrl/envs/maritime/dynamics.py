@@ -431,13 +431,11 @@ class _CompiledIntegrator:
     ) -> None:
         # The cubic feature is the last pair (delta u) times its right factor u (what the kernel computes).
         assert _DUU == _N_PAIRS and _DU == _N_PAIRS - 1 and (_DRIFT_NORTH, _DRIFT_EAST) == (11, 12)
-        entries = [np.nonzero(form) for form in forms]
-        width = max(len(rows) for rows, _ in entries)
-        n = len(forms)
-        rows, cols, values = np.zeros((n, width), dtype=np.intp), np.zeros((n, width), dtype=np.intp), np.zeros((n, width))
-        for j, (form, (r, c)) in enumerate(zip(forms, entries, strict=True)):
-            rows[j, : len(r)], cols[j, : len(c)], values[j, : len(r)] = r, c, form[r, c]
-        self.form = (rows, cols, values)
+        # The entries that any column's form has, in row-major order (each column's own entries in its own order),
+        # with every column's values (zeros where its form has none).
+        stack = np.stack(forms)
+        rows, cols = np.nonzero((stack != 0.0).any(axis=0))
+        self.form = (rows.astype(np.intp), cols.astype(np.intp), np.ascontiguousarray(stack[:, rows, cols].T))
         self.law = tuple(np.ascontiguousarray(array) for array in autopilot.law(step_s))
         self.rate_step = np.array([[m.max_rudder_rate_rad_s, m.max_thrust_rate_n_s] for m in models]).T * step_s
         self.step_s = step_s
