@@ -15,6 +15,7 @@ trajectories of single envs on them bit for bit, as on numpy.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -31,7 +32,7 @@ from eadrl.envs.maritime.colregs import (
     sense_operands,
 )
 from eadrl.envs.maritime.drift import Drift
-from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics
+from eadrl.envs.maritime.dynamics import FleetDynamics, StackedFleetDynamics, _quadratic_form
 from eadrl.envs.maritime.envs import SeaEncounterEnv, SeaMultiVesselEnv
 from eadrl.envs.maritime.guidance import StackedPaths, WaypointPaths
 from eadrl.envs.maritime.risk import domain_coefficients, pairwise_risk_of, vessel_arrays
@@ -80,6 +81,36 @@ def test_compiled_fleet_follows_the_numpy_fleet() -> None:
     for name in ("state", "thrust_n", "rudder_rad", "velocity_ned_m_s", "speed_m_s"):  # over ground: from the kernel
         np.testing.assert_allclose(getattr(compiled_fleet, name), getattr(numpy_fleet, name), **TOLERANCE, err_msg=name)
     np.testing.assert_allclose(compiled_fleet.autopilot.integrators, numpy_fleet.autopilot.integrators, **TOLERANCE)
+
+
+@needs_numba
+def test_compiled_fleet_advances_each_vessel_exactly_as_alone() -> None:
+    """The kernel runs the vessels of a call as lanes: a fleet of differently scaled models, one without the rudder's
+    slipstream term (a form with fewer entries, run on the others' pattern with zeros), moves every vessel bit for bit
+    as a fleet of that vessel alone."""
+    rng = np.random.default_rng(5)
+    models = [SUPPLY_VESSEL.scaled(length, length / 5.5) for length in rng.uniform(40.0, 250.0, 5)]
+    models[2] = dataclasses.replace(models[2], slipstream_coefficient_m2_s2_n=0.0)
+    assert np.count_nonzero(_quadratic_form(models[2])) < np.count_nonzero(_quadratic_form(models[0]))
+    drift = Drift(current_knots=1.5, current_direction_deg=70.0, wind_knots=15.0, wind_from_deg=200.0)
+    fleet = FleetDynamics(models, 1.0, autopilot=HeadingSpeedAutopilot(models), drift=drift, compiled=True)
+    alone = [FleetDynamics([m], 1.0, autopilot=HeadingSpeedAutopilot([m]), drift=drift, compiled=True) for m in models]
+    state = np.zeros((5, 6))
+    state[:, :2], state[:, 2], state[:, 3] = rng.uniform(-3000, 3000, (5, 2)), rng.uniform(-3, 3, 5), rng.uniform(3, 8, 5)
+    fleet.reset(state)
+    for i, single in enumerate(alone):
+        single.reset(state[i : i + 1])
+    for _ in range(150):
+        heading, speed, active = rng.uniform(-3, 3, 5), rng.uniform(0, 9, 5), rng.random(5) > 0.2
+        fleet.advance(heading, speed, 5.0, active=active)
+        for i, single in enumerate(alone):
+            single.advance(heading[i : i + 1], speed[i : i + 1], 5.0, active=active[i : i + 1])
+    for name in ("state", "thrust_n", "rudder_rad", "velocity_ned_m_s", "speed_m_s"):
+        together = getattr(fleet, name)
+        for i, single in enumerate(alone):
+            np.testing.assert_array_equal(bits(together[i]), bits(getattr(single, name)[0]), err_msg=f"{name}[{i}]")
+    for i, single in enumerate(alone):
+        np.testing.assert_array_equal(bits(fleet.autopilot.integrators[:, i]), bits(single.autopilot.integrators[:, 0]))
 
 
 @needs_numba
