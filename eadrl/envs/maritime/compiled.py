@@ -5,7 +5,8 @@ guidance update and the trace values; and of its episode start: the encounter ge
 (:func:`screen_targets`, which draws from the generator's own numpy Generator, so the scenarios stay the same).
 
 The numpy path (:class:`~eadrl.envs.maritime.dynamics.FleetDynamics`' fused matrix products) is the reference and the
-default; these kernels compute the same model in plain loops, one vessel at a time, and are switched on by
+default; these kernels compute the same model in plain loops (the dynamics over lanes of vessels, each vessel's own
+operations in its own order; the rest vessel by vessel or pair by pair) and are switched on by
 ``MaritimeConfig.kernels = "numba"`` (or ``compiled=True`` of the dynamics classes). They need the ``numba`` package
 (the ``fast`` extra); without it :data:`AVAILABLE` is False and :func:`use_compiled` falls back to numpy with a
 warning.

@@ -849,8 +849,9 @@ class StackedFleetDynamics:
     Exactness: a FleetDynamics multiplies its fused-step matrices with (rows, N) buffers in one BLAS product whose
     rounding depends on N (OpenBLAS's kernels treat blocks of columns of different widths differently), so the
     scenes of one vessel count are advanced together by one ``np.matmul`` over them, one such product per scene.
-    With ``compiled=True`` every scene is advanced by one call of the compiled kernel, as a compiled FleetDynamics
-    advances it (bit for bit: the kernel works vessel by vessel).
+    With ``compiled=True`` all scenes are advanced by one call of the compiled kernel, each vessel as a compiled
+    FleetDynamics advances it (bit for bit: the kernel gives every vessel the same operations whichever vessels share
+    the call).
 
     :param n_scenes: number of scenes S
     :param max_vessels: most vessels in a scene N
