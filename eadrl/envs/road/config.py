@@ -48,7 +48,7 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "crash": 200.0,
 }
 #: the action interfaces (the task's docstring): steering, meta actions, or acceleration and a lane offset
-ACTION_MODES: tuple[str, ...] = ("continuous", "meta", "lane")
+ACTION_MODES: tuple[str, ...] = ("continuous", "meta", "lane", "follow")
 #: who drives the ego: the policy through the bicycle model, or SUMO's own driver models
 EGO_DRIVERS: tuple[str, ...] = ("bicycle", "sumo")
 META_ACTIONS: tuple[str, ...] = ("keep", "left", "right", "faster", "slower")
@@ -165,8 +165,9 @@ class RoadConfig(EnvConfig):
     scenario: str = setting("none", f"traffic scenario: {', '.join(SCENARIO_NAMES)}")
     action_mode: str = setting(
         "continuous",
-        "'continuous' (acceleration, steering), 'meta' (keep/left/right/faster/slower) or 'lane' (acceleration, lane "
-        "change beyond +-0.5; the lane-centring law steers)",
+        "'continuous' (acceleration, steering), 'meta' (keep/left/right/faster/slower), 'lane' (acceleration, lane "
+        "change beyond +-0.5; the lane-centring law steers) or 'follow' (the lane mode with the acceleration added to "
+        "IDM car following)",
     )
     ego_driver: str = setting(
         "bicycle", "'bicycle' (the policy drives the bicycle model) or 'sumo' (SUMO's own driver models; actions ignored)"

@@ -223,7 +223,7 @@ class Sensor:
             return
         p.neighbours = self._lane_neighbours(api.vehicle, p)
         p.nearby = self._nearby()
-        self._junction(api, p)
+        self.read_junction(api, p)
         p.complete = True
 
     def _route_frame(self, p: Perception, line_lane: float) -> float:
@@ -295,8 +295,8 @@ class Sensor:
             neighbours.append(self._neighbour(vehicle, cars, other, distance, leads, p.speed_m_s))
         return neighbours
 
-    def _junction(self, api: Any, p: Perception) -> None:
-        """Distance to the next junction's stop line and its signal for the ego's lane."""
+    def read_junction(self, api: Any, p: Perception) -> None:
+        """Set ``p``'s distance to the next junction's stop line and its signal for the ego's lane."""
         cfg = self.config
         junction = self.route.next_junction(p.s_m)
         p.junction_distance_m = cfg.junction_range_m

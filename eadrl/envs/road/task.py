@@ -24,9 +24,15 @@ bends and turns ahead (:attr:`~eadrl.envs.road.sensing.Perception.advisory_speed
 (SMARTS's lane-with-continuous-speed action, as a continuous box): ``a[0]`` the acceleration as above; ``a[1]``
 beyond +-:data:`LANE_ACTION_THRESHOLD` changes a lane to the left (+) or right, else the ego keeps the centre of its
 lane, steered by the same lane-centring law; the route's lane changes are made by themselves as in the meta mode.
+``action_mode="follow"``: the lane mode with ``a[0]`` added to car following instead of to nothing: the acceleration
+is IDM's (:mod:`eadrl.envs.road.car_following`: behind the lane leader, the car in the ego's path near junctions, and
+standing obstacles at a red signal and at the end of a lane the route leaves, at the lower of the target speed, the
+limit and the advisory speed) plus ``a[0]`` times full throttle or full braking, so the zero action follows the
+traffic in its lane as LOS path following is the sea task's zero action.
 The classic manoeuvres (:attr:`RoadTask.manoeuvres`, EADRL's classic actions) keep lane, change left, change right,
 speed up and brake are the meta actions in the meta mode and ``a = (0, 0)``, ``(0, +1)``, ``(0, -1)``, ``(+0.5, 0)``,
-``(-0.5, 0)`` in the lane mode; the continuous mode has none (no fixed steering command changes or keeps a lane).
+``(-0.5, 0)`` in the lane and follow modes; the continuous mode has none (no fixed steering command changes or keeps
+a lane).
 
 Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
 centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
@@ -66,6 +72,7 @@ from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
+from eadrl.envs.road.car_following import JUNCTION_GUARD_M, IdmParams, follow_acceleration, path_leader
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
 from eadrl.envs.road.conflicts import CROSSING, FOLLOW, KINDS, LEAD, NO_KIND, ONCOMING, KindState
 from eadrl.envs.road.crash import OFF_ROAD
@@ -86,6 +93,8 @@ from eadrl.envs.road.sensing import (
     EGO_ID,
     NEIGHBOUR_SLOTS,
     SENSING_RANGE_M,
+    SIGNAL_RED,
+    SIGNAL_YELLOW,
     Neighbour,
     Perception,
     Sensor,
@@ -182,7 +191,11 @@ class RoadTask(NavigationTask):
         accel = Feature("acceleration", "1", -1.0, 1.0, f"-1 full braking ({cfg.max_decel_m_s2} m/s^2), +1 full throttle")
         if cfg.action_mode == "meta":
             self.action_features = (Feature("meta_action", "1", 0.0, 4.0, "0 keep, 1 left, 2 right, 3 faster, 4 slower"),)
-        elif cfg.action_mode == "lane":
+        elif cfg.action_mode in ("lane", "follow"):
+            if cfg.action_mode == "follow":
+                accel = Feature(
+                    "acceleration", "1", -1.0, 1.0, "added to car following (IDM): -1 full braking, +1 full throttle"
+                )
             self.action_features = (
                 accel,
                 Feature(
@@ -195,6 +208,8 @@ class RoadTask(NavigationTask):
                 Feature("steering", "1", -1.0, 1.0, "fraction of the steering limit at the current speed, positive left"),
             )
         self._action_columns = tuple(f"action_{f.name}" for f in self.action_features)
+        #: car following of the follow mode
+        self.idm = IdmParams()
         self.layout = self._build_layout()
         self.partition = self._build_partition()
         self._manoeuvres = self._build_manoeuvres()
@@ -343,16 +358,17 @@ class RoadTask(NavigationTask):
                 f"meta 'faster': the target speed {step} up",
                 f"meta 'slower': the target speed {step} down",
             )
-        elif cfg.action_mode == "lane":
+        elif cfg.action_mode in ("lane", "follow"):
             throttle, edge = CLASSIC_THROTTLE_FRACTION, f"{LANE_ACTION_THRESHOLD:g}"
             # a[1] = +-1: halfway between a change and keep_lane's 0 lies the mode's own threshold
             actions = [(0.0, 0.0), (0.0, 1.0), (0.0, -1.0), (throttle, 0.0), (-throttle, 0.0)]
+            speed, more = ("the speed held", "") if cfg.action_mode == "lane" else ("following the traffic (IDM)", " more")
             descriptions = (
-                "centred in its lane, the speed held",
-                f"over to the lane on the left (a[1] beyond +{edge}), the speed held",
-                f"over to the lane on the right (a[1] beyond -{edge}), the speed held",
-                f"accelerate at {throttle * cfg.max_accel_m_s2:g} m/s^2 in the lane",
-                f"brake at {throttle * cfg.max_decel_m_s2:g} m/s^2 in the lane",
+                f"centred in its lane, {speed}",
+                f"over to the lane on the left (a[1] beyond +{edge}), {speed}",
+                f"over to the lane on the right (a[1] beyond -{edge}), {speed}",
+                f"accelerate at {throttle * cfg.max_accel_m_s2:g} m/s^2{more} in the lane",
+                f"brake at {throttle * cfg.max_decel_m_s2:g} m/s^2{more} in the lane",
             )
         else:
             # No fixed (acceleration, steering) action changes or even keeps a lane: a held steering fraction turns
@@ -363,7 +379,8 @@ class RoadTask(NavigationTask):
 
     @property
     def manoeuvres(self) -> ClassicManoeuvres | None:
-        """Keep lane, change left / right, speed up, brake in the lane and meta modes; None in the continuous mode."""
+        """Keep lane, change left / right, speed up, brake in the lane, follow and meta modes; None in the continuous
+        mode."""
         return self._manoeuvres
 
     @property
@@ -640,10 +657,36 @@ class RoadTask(NavigationTask):
         accel = throttle * (cfg.max_accel_m_s2 if throttle >= 0.0 else cfg.max_decel_m_s2)
         if cfg.action_mode == "continuous":
             return accel, lateral * b.steer_limit_rad(b.speed_m_s)
+        if cfg.action_mode == "follow":
+            accel += self.follow_accel_m_s2()
         return accel, self._lane_action_steer_rad(lateral)
 
+    def follow_accel_m_s2(self) -> float:
+        """Car following of the ``follow`` mode at the last SUMO step [m/s^2] (unbounded below; the bicycle clips):
+        IDM (:attr:`idm`) at the lower of the target speed, the lane's limit and the advisory speed, behind the lane
+        leader, behind the car in the ego's path within :data:`~eadrl.envs.road.car_following.JUNCTION_GUARD_M` of a
+        junction and inside it, and behind standing obstacles at the stop line of a red signal (or a yellow one the
+        ego can still stop for at IDM's comfortable deceleration) and at the end of a lane the route leaves."""
+        cfg, p, idm = self.config, self.perception, self.idm
+        if not p.complete:  # a SUMO step inside a decision: the junction ahead is read for this step
+            self.sensor.read_junction(self.api, p)
+        speed = p.speed_m_s
+        desired = max(min(cfg.target_speed_m_s, p.speed_limit_m_s or cfg.target_speed_m_s, p.advisory_speed_m_s), 0.1)
+        stop_m = math.inf
+        distance, signal = p.junction_distance_m, p.signal_state
+        if distance > 0.0 and (
+            signal == SIGNAL_RED or (signal == SIGNAL_YELLOW and speed * speed / (2.0 * idm.comfort_decel_m_s2) < distance)
+        ):
+            stop_m = distance
+        if p.route_lane_change:
+            stop_m = min(stop_m, p.route_lane_distance_m)
+        accel = follow_acceleration(speed, desired, p.lead, stop_m, idm)
+        if distance < JUNCTION_GUARD_M or p.lane_id.startswith(":"):
+            accel = min(accel, follow_acceleration(speed, desired, path_leader(self), stop_m, idm))
+        return accel
+
     def _lane_action_steer_rad(self, lateral: float) -> float:
-        """Steering of ``action_mode="lane"``: the lane-centring law towards the centre of the lane the ego is in
+        """Steering of ``action_mode="lane"`` and ``"follow"``: the lane-centring law towards the centre of the lane the ego is in
         (held through a junction), or of the next lane to the left / right while ``lateral`` is beyond
         +-:data:`LANE_ACTION_THRESHOLD` and there is one (held, the ego moves across lane after lane); the lane is
         changed by itself
