@@ -21,7 +21,7 @@ if [[ "$worlds" == "sea" || "$worlds" == "all" ]]; then
 fi
 if [[ "$worlds" == "road" || "$worlds" == "all" ]]; then
   for suite in road-highway road-bends road-intersections road-adverse; do
-    for policy in sumo idm-mobil keep-lane; do
+    for policy in sumo idm-mobil keep-lane follow-lane; do
       [[ -f "$out/$suite/$policy/metrics.json" ]] ||
         "$eadrl" evaluate --policy "$policy" --suite "$suite" --out "$out/$suite/$policy" --quiet
     done

@@ -34,7 +34,7 @@ from eadrl.evaluation.suites import get_suite
 #: per world: the baselines, and the (column, what it is) of the tables
 BASELINES = {
     "sea": ("los", "colregs-rules", "const:0,1", "const:-0.8,0"),
-    "road": ("sumo", "idm-mobil", "keep-lane"),
+    "road": ("sumo", "idm-mobil", "keep-lane", "follow-lane"),
 }
 DEFAULT_SUITES = {
     "sea": ("sea-encounters", "imazu"),

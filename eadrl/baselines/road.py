@@ -2,6 +2,8 @@
 
 * :class:`SumoDriver`: SUMO's driver models drive the ego (``ego_driver="sumo"``); the actions are ignored.
 * :class:`KeepLane`: keeps its lane and speed (``action_mode="lane"`` with zero commands), the naive reference.
+* :class:`FollowLane`: keeps its lane and follows the traffic in it by IDM (``action_mode="follow"`` with zero
+  commands), the reference of the follow mode (as LOS is the sea's).
 * :class:`IdmMobil`: the Intelligent Driver Model (Treiber, Hennecke & Helbing 2000) for the acceleration and MOBIL
   (Kesting, Treiber & Helbing 2007) for lane changes, steering the bicycle with the task's lane-centring law
   (:meth:`~eadrl.envs.road.task.RoadTask.lane_centring_steer_rad`), through the same continuous action as a policy.
@@ -159,6 +161,19 @@ class KeepLane(_ZeroAction):
 
     name = "keep-lane"
     env_overrides: ClassVar[Mapping[str, Any]] = {"action_mode": "lane"}
+
+
+class FollowLane(_ZeroAction):
+    """Keeps its lane and follows the traffic in it: the zero action of the ``follow`` mode.
+
+    IDM car following (:meth:`~eadrl.envs.road.task.RoadTask.follow_accel_m_s2`: the lane leader, the car in its path
+    near junctions, red signals, the end of a lane the route leaves) and the lane-centring law, changing lanes only
+    where the route needs it; no overtaking, no right of way given at crossings. What a learned driver in the follow
+    mode starts from, as a sea policy starts from LOS.
+    """
+
+    name = "follow-lane"
+    env_overrides: ClassVar[Mapping[str, Any]] = {"action_mode": "follow"}
 
 
 class IdmMobil(Policy):

@@ -164,6 +164,7 @@ CLASSICAL_POLICIES: dict[str, tuple[str, str]] = {
     "sumo": ("road", "eadrl.baselines.road:SumoDriver"),
     "idm-mobil": ("road", "eadrl.baselines.road:IdmMobil"),
     "keep-lane": ("road", "eadrl.baselines.road:KeepLane"),
+    "follow-lane": ("road", "eadrl.baselines.road:FollowLane"),
 }
 #: the run-folder files that name the algorithm of a saved model (written by ``eadrl train`` and ``eadrl compare``)
 _RUN_FILES = ("job.json", "args.json")

@@ -1,5 +1,6 @@
 """The road baselines: IDM and MOBIL by hand, SUMO's own driver on the ego, IDM + MOBIL in traffic, at a slow
-leader and at a red light."""
+leader and at a red light; the follow mode's car following (its zero action, FollowLane) at a slow leader and a red
+light."""
 
 from __future__ import annotations
 
@@ -10,15 +11,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from eadrl.baselines.road import (
-    IdmMobil,
-    IdmParams,
-    MobilParams,
-    SumoDriver,
-    idm_acceleration,
-    mobil_incentive,
-    route_lanes,
-)
+from eadrl.baselines.road import FollowLane, IdmMobil, MobilParams, SumoDriver, mobil_incentive, route_lanes
+from eadrl.envs.road.car_following import IdmParams, idm_acceleration
 from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.envs import RoadEnv, RoadHighwayEnv, RoadIntersectionEnv
 from eadrl.envs.road.route import CurveSpeeds
@@ -110,6 +104,8 @@ def test_bad_parameters_and_settings() -> None:
         IdmMobil().reset(RoadTask({"ego_driver": "sumo"}))
     with pytest.raises(ValueError, match="ego_driver='sumo'"):
         SumoDriver().reset(RoadTask({}))
+    with pytest.raises(ValueError, match="FollowLane needs a road env with action_mode='follow', got action_mode='lane'"):
+        FollowLane().reset(RoadTask({"action_mode": "lane"}))
     with pytest.raises(ValueError, match="expected a RoadTask"):
         IdmMobil().reset(object())  # type: ignore[arg-type]
     with pytest.raises(RuntimeError, match="before reset"):
@@ -256,4 +252,69 @@ def test_idm_stops_at_a_red_light_and_goes_on_green(make_env: Callable[..., Road
     assert task.junction_distance_m == pytest.approx(IdmParams().min_gap_m, abs=0.05)  # s0 before the stop line
     task.api.trafficlight.setRedYellowGreenState(junction.tls, "G" * signals)
     info = drive(500)
+    assert info["termination_reason"] == "arrived" and info["episode_metrics"]["collision"] == 0
+
+
+# ---------------------------------------------------------------------------------------------- the follow mode
+def test_follow_mode_zero_action_settles_behind_a_slow_leader_where_lane_mode_hits_it(
+    make_env: Callable[..., RoadEnv],
+) -> None:
+    env = make_env(RoadHighwayEnv, traffic_scale=0.0, action_mode="follow")
+    task, rows = slow_leader_rows(env, FollowLane(), steps=600)
+    # the IDM equilibrium at v = 10 m/s, v0 = 30 m/s, as for IdmMobil above: 18 / sqrt(80 / 81) = 18.112 m
+    assert task.speed_m_s == pytest.approx(10.0, abs=0.01)
+    assert task.neighbours[1].gap_m == pytest.approx(18.0 / math.sqrt(80.0 / 81.0), abs=0.05)
+    assert min(row["lead_gap_m"] for row in rows) > 17.5
+    assert {row["lane"] for row in rows} <= {"entry_0", "main_0"}
+    env.close()
+    lane_env = make_env(RoadHighwayEnv, traffic_scale=0.0, action_mode="lane")
+    lane_env.reset(seed=0)
+    add_car(lane_env.task, "slow", lane_env.task.lane_id, lane_env.task.api.vehicle.getLanePosition("ego") + 80.0, 10.0)
+    for _ in range(600):  # the same zero action in the lane mode holds the speed: into the slow car
+        _, _, terminated, _, info = lane_env.step(np.zeros(2, dtype=np.float32))
+        if terminated:
+            break
+    assert info["termination_reason"] == "crash" and info["episode_metrics"]["crash_partner"] == "slow"
+
+
+def test_follow_mode_adds_the_action_to_car_following(make_env: Callable[..., RoadEnv]) -> None:
+    env = make_env(RoadHighwayEnv, traffic_scale=0.0, action_mode="follow")
+    env.reset(seed=0)
+    task = env.task
+    cfg = task.config
+    for action, scale in ((0.5, cfg.max_accel_m_s2), (-0.25, cfg.max_decel_m_s2), (0.0, 0.0)):
+        speed = task.speed_m_s
+        desired = min(cfg.target_speed_m_s, task.speed_limit_m_s, task.perception.advisory_speed_m_s)
+        expected = idm_acceleration(speed, desired, math.inf, 0.0, IdmParams()) + action * scale  # a free road
+        assert task.follow_accel_m_s2() == pytest.approx(expected - action * scale, rel=1e-12)
+        env.step(np.array([action, 0.0], dtype=np.float32))
+        assert task.bicycle.accel_m_s2 == pytest.approx(min(expected, cfg.max_accel_m_s2), rel=1e-9)
+    idm = task.follow_accel_m_s2()
+    env.step(np.array([-1.0, 0.0], dtype=np.float32))  # full braking added to IDM's acceleration, clipped
+    assert 0.0 < idm and task.bicycle.accel_m_s2 == pytest.approx(idm - cfg.max_decel_m_s2, rel=1e-9)
+    manoeuvres = task.manoeuvres
+    assert manoeuvres is not None and manoeuvres.names == ("keep_lane", "change_left", "change_right", "speed_up", "brake")
+    assert "following the traffic (IDM)" in manoeuvres.descriptions[0]
+    np.testing.assert_array_equal(manoeuvres.actions, [[0, 0], [0, 1], [0, -1], [0.5, 0], [-0.5, 0]])
+
+
+def test_follow_mode_stops_at_a_red_light_between_decisions_and_goes_on_green(make_env: Callable[..., RoadEnv]) -> None:
+    # two SUMO steps per decision: the signal is read again at the step inside the decision
+    env = make_env(RoadIntersectionEnv, traffic_scale=0.0, duration_s=90.0, action_mode="follow", decision_interval_s=0.2)
+    env.reset(seed=0)
+    task = env.task
+    junction = task.route.junctions[0]
+    signals = len(task.api.trafficlight.getRedYellowGreenState(junction.tls))
+    task.api.trafficlight.setRedYellowGreenState(junction.tls, "r" * signals)
+    zero = np.zeros(2, dtype=np.float32)
+    for _ in range(200):
+        _, _, terminated, truncated, info = env.step(zero)
+        assert not (terminated or truncated)
+    assert task.signal_state == SIGNAL_RED and task.speed_m_s < 0.01 and task.s_m < junction.entry_s_m
+    assert task.junction_distance_m == pytest.approx(IdmParams().min_gap_m, abs=0.1)  # s0 before the stop line
+    task.api.trafficlight.setRedYellowGreenState(junction.tls, "G" * signals)
+    for _ in range(300):
+        _, _, terminated, truncated, info = env.step(zero)
+        if terminated or truncated:
+            break
     assert info["termination_reason"] == "arrived" and info["episode_metrics"]["collision"] == 0

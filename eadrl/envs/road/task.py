@@ -686,8 +686,8 @@ class RoadTask(NavigationTask):
         return accel
 
     def _lane_action_steer_rad(self, lateral: float) -> float:
-        """Steering of ``action_mode="lane"`` and ``"follow"``: the lane-centring law towards the centre of the lane the ego is in
-        (held through a junction), or of the next lane to the left / right while ``lateral`` is beyond
+        """Steering of ``action_mode="lane"`` and ``"follow"``: the lane-centring law towards the centre of the lane
+        the ego is in (held through a junction), or of the next lane to the left / right while ``lateral`` is beyond
         +-:data:`LANE_ACTION_THRESHOLD` and there is one (held, the ego moves across lane after lane); the lane is
         changed by itself
         one lane towards the route's lanes where the ego's lane leaves the route soon (as the meta controller

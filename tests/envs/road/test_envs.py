@@ -28,6 +28,13 @@ def test_check_env(env_id: str, make_env: Callable[..., gym.Env]) -> None:
     sb3_check_env(env.unwrapped, warn=True, skip_render_check=True)
 
 
+@pytest.mark.parametrize("action_mode", ["lane", "follow"])
+def test_check_env_of_the_lane_modes(action_mode: str, make_env: Callable[..., gym.Env]) -> None:
+    env = make_env("eadrl/RoadAdverse-v0", config={"action_mode": action_mode, "decision_interval_s": 0.2})
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True, skip_render_check=True)
+
+
 def test_registered_ids_make_their_classes(make_env: Callable[..., gym.Env]) -> None:
     env = make_env("eadrl/RoadHighwayMeta-v0")
     assert isinstance(env.action_space, gym.spaces.Discrete) and env.action_space.n == 5
