@@ -179,7 +179,8 @@ def test_bad_input(tmp_path: Path) -> None:
         RoadTask({"decision_interval_s": 0.25})
     with pytest.raises(ValueError, match="unknown RoadConfig key"):
         RoadTask({"netwrok": "bends"})
-    with pytest.raises(ValueError, match=r"RoadConfig.action_mode: expected one of \('continuous', 'meta', 'lane', 'follow'\)"):
+    modes = r"\('continuous', 'meta', 'lane', 'follow'\)"
+    with pytest.raises(ValueError, match=rf"RoadConfig.action_mode: expected one of {modes}"):
         RoadTask({"action_mode": "steer"})
 
 
