@@ -47,7 +47,8 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "arrival": 20.0,
     "crash": 200.0,
 }
-#: the action interfaces (the task's docstring): steering, meta actions, or acceleration and a lane offset
+#: the action interfaces (the task's docstring): steering, meta actions, or acceleration (alone or added to car
+#: following) and a lane change
 ACTION_MODES: tuple[str, ...] = ("continuous", "meta", "lane", "follow")
 #: who drives the ego: the policy through the bicycle model, or SUMO's own driver models
 EGO_DRIVERS: tuple[str, ...] = ("bicycle", "sumo")
