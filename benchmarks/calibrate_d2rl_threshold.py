@@ -9,8 +9,8 @@ steps are critical. The first policy of a world (the default controller) sets th
 :data:`~eadrl.evaluation.suites.SUITE_SEED_BASE` on belong to the evaluation suites and are refused.
 
 * sea: ``eadrl/SeaEncounter-v0`` (default config), LOS;
-* road: ``eadrl/RoadAdverse-v0`` with ``action_mode="lane"``, ``decision_interval_s=0.2``, keep-lane and SUMO's own
-  driver (``ego_driver="sumo"``).
+* road: ``eadrl/RoadAdverse-v0`` with ``action_mode="lane"``, ``decision_interval_s=0.2``, keep-lane, SUMO's own
+  driver (``ego_driver="sumo"``) and follow-lane (``action_mode="follow"``, the follow mode's default controller).
 
 Usage (about 70 s with the defaults, one core)::
 
@@ -55,7 +55,7 @@ WORLDS: dict[str, World] = {
     "road": World(
         "eadrl/RoadAdverse-v0",
         {"action_mode": "lane", "decision_interval_s": 0.2},
-        ("keep-lane", "sumo"),
+        ("keep-lane", "sumo", "follow-lane"),
         (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 6.5, 7.0, 8.0, 9.0, 9.99),
     ),
 }

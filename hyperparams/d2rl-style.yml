@@ -20,7 +20,8 @@ sea-parallel: {}
 # (10 % at 6.58 s); SUMO's own driver, 18062 steps: 3: 3.2 %, 6.5: 8.8 %, 8: 10.1 %, 9.99: 11.7 %.
 # RoadHighway and RoadBends have the same observation and take the same criticality (the default controller keeps
 # the lane only in action_mode lane). action_mode follow (hyperparams/env_configs/road_follow.yaml) takes the same
-# threshold, not recalibrated for its default controller (follow-lane).
+# threshold, not recalibrated for its default controller: follow-lane, 19483 steps: 3: 3.3 %, 6.5: 8.9 %, 7: 10.0 %,
+# 9.99: 15.0 % (10 % at 7.0 s).
 eadrl/RoadAdverse-v0: &road
   criticality_features: [lead_ttc_s, crossing_conflict_ttc_s, oncoming_conflict_ttc_s, follow_conflict_ttc_s]
   critical_when: below
