@@ -34,9 +34,10 @@ from eadrl.envs.road.car_following import (
     follow_acceleration,
     idm_acceleration,
     path_leader,
+    signal_stop_m,
 )
 from eadrl.envs.road.route import load_net
-from eadrl.envs.road.sensing import NEIGHBOUR_SLOTS, SIGNAL_RED, SIGNAL_YELLOW, Neighbour
+from eadrl.envs.road.sensing import NEIGHBOUR_SLOTS, Neighbour
 from eadrl.envs.road.task import RoadTask
 from eadrl.evaluation.policy import Policy
 
@@ -241,17 +242,14 @@ class IdmMobil(Policy):
         speed = road.speed_m_s
         # Standing obstacles: the stop line of a red signal (every lane), the end of a lane the route does not go
         # on from (this lane).
-        signal_stop_m = stop_m = math.inf
-        distance, signal = road.junction_distance_m, road.signal_state
-        can_stop = speed * speed / (2.0 * self.idm.comfort_decel_m_s2) < distance
-        if distance > 0.0 and (signal == SIGNAL_RED or (signal == SIGNAL_YELLOW and can_stop)):
-            signal_stop_m = stop_m = distance
+        distance = road.junction_distance_m
+        signal_stop = stop_m = signal_stop_m(distance, road.signal_state, speed, self.idm)
         on_edge = road.lane_id.rsplit("_", 1)[0] == edge
         if on_edge and road.lane_index not in self._lanes[edge]:
             stop_m = min(stop_m, float(route.edge_end_s_m[k]) - road.s_m)
         neighbours = road.neighbours
         if road.lane_id == f"{edge}_{self.target_lane}" and abs(road.lateral_offset_m) < SETTLED_OFFSET_M:
-            self.target_lane += self._lane_change(road, desired, stop_m, signal_stop_m)
+            self.target_lane += self._lane_change(road, desired, stop_m, signal_stop)
         accel = self._ego_accel(speed, desired, neighbours[_SLOT["lead"]], stop_m)
         if distance < JUNCTION_GUARD_M or road.lane_id.startswith(":"):
             accel = min(accel, self._ego_accel(speed, desired, path_leader(road), stop_m))

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import traci.constants as tc
 
 from eadrl.envs.road.crash import centre_from_front
-from eadrl.envs.road.sensing import EGO_ID, NO_NEIGHBOUR, Neighbour
+from eadrl.envs.road.sensing import EGO_ID, NO_NEIGHBOUR, SIGNAL_RED, SIGNAL_YELLOW, Neighbour
 
 if TYPE_CHECKING:
     from eadrl.envs.road.task import RoadTask
@@ -102,6 +102,15 @@ def follow_acceleration(
     if stop_m < math.inf:
         accel = min(accel, idm_acceleration(speed_m_s, desired_speed_m_s, stop_m, speed_m_s, params))
     return accel
+
+
+def signal_stop_m(distance_m: float, signal: float, speed_m_s: float, params: IdmParams) -> float:
+    """The standing obstacle of a signal ``distance_m`` ahead [m]: its stop line when it is red, or yellow and the
+    car can still stop before it at IDM's comfortable deceleration; ``inf`` otherwise (and at or past the line)."""
+    can_stop = speed_m_s * speed_m_s / (2.0 * params.comfort_decel_m_s2) < distance_m
+    if distance_m > 0.0 and (signal == SIGNAL_RED or (signal == SIGNAL_YELLOW and can_stop)):
+        return distance_m
+    return math.inf
 
 
 def path_leader(task: RoadTask) -> Neighbour:

@@ -72,7 +72,7 @@ from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
-from eadrl.envs.road.car_following import JUNCTION_GUARD_M, IdmParams, follow_acceleration, path_leader
+from eadrl.envs.road.car_following import JUNCTION_GUARD_M, IdmParams, follow_acceleration, path_leader, signal_stop_m
 from eadrl.envs.road.config import DEFAULT_REWARD_WEIGHTS, META_ACTIONS, RoadConfig
 from eadrl.envs.road.conflicts import CROSSING, FOLLOW, KINDS, LEAD, NO_KIND, ONCOMING, KindState
 from eadrl.envs.road.crash import OFF_ROAD
@@ -93,8 +93,6 @@ from eadrl.envs.road.sensing import (
     EGO_ID,
     NEIGHBOUR_SLOTS,
     SENSING_RANGE_M,
-    SIGNAL_RED,
-    SIGNAL_YELLOW,
     Neighbour,
     Perception,
     Sensor,
@@ -672,12 +670,8 @@ class RoadTask(NavigationTask):
             self.sensor.read_junction(self.api, p)
         speed = p.speed_m_s
         desired = max(min(cfg.target_speed_m_s, p.speed_limit_m_s or cfg.target_speed_m_s, p.advisory_speed_m_s), 0.1)
-        stop_m = math.inf
-        distance, signal = p.junction_distance_m, p.signal_state
-        if distance > 0.0 and (
-            signal == SIGNAL_RED or (signal == SIGNAL_YELLOW and speed * speed / (2.0 * idm.comfort_decel_m_s2) < distance)
-        ):
-            stop_m = distance
+        distance = p.junction_distance_m
+        stop_m = signal_stop_m(distance, p.signal_state, speed, idm)
         if p.route_lane_change:
             stop_m = min(stop_m, p.route_lane_distance_m)
         accel = follow_acceleration(speed, desired, p.lead, stop_m, idm)
