@@ -293,9 +293,10 @@ def test_follow_mode_adds_the_action_to_car_following(make_env: Callable[..., Ro
     env.step(np.array([-1.0, 0.0], dtype=np.float32))  # full braking added to IDM's acceleration, clipped
     assert 0.0 < idm and task.bicycle.accel_m_s2 == pytest.approx(idm - cfg.max_decel_m_s2, rel=1e-9)
     manoeuvres = task.manoeuvres
-    assert manoeuvres is not None and manoeuvres.names == ("keep_lane", "change_left", "change_right", "speed_up", "brake")
-    assert "following the traffic (IDM)" in manoeuvres.descriptions[0]
-    np.testing.assert_array_equal(manoeuvres.actions, [[0, 0], [0, 1], [0, -1], [0.5, 0], [-0.5, 0]])
+    # keeping and changing lanes, each on car following (IDM plus a fixed throttle or brake is not declared)
+    assert manoeuvres is not None and manoeuvres.names == ("keep_lane", "change_left", "change_right")
+    assert all("following the traffic (IDM)" in text for text in manoeuvres.descriptions)
+    np.testing.assert_array_equal(manoeuvres.actions, [[0, 0], [0, 1], [0, -1]])
 
 
 def test_follow_mode_stops_at_a_red_light_between_decisions_and_goes_on_green(make_env: Callable[..., RoadEnv]) -> None:

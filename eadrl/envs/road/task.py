@@ -31,8 +31,9 @@ limit and the advisory speed) plus ``a[0]`` times full throttle or full braking,
 traffic in its lane as LOS path following is the sea task's zero action.
 The classic manoeuvres (:attr:`RoadTask.manoeuvres`, EADRL's classic actions) keep lane, change left, change right,
 speed up and brake are the meta actions in the meta mode and ``a = (0, 0)``, ``(0, +1)``, ``(0, -1)``, ``(+0.5, 0)``,
-``(-0.5, 0)`` in the lane and follow modes; the continuous mode has none (no fixed steering command changes or keeps
-a lane).
+``(-0.5, 0)`` in the lane mode; the follow mode declares the first three (:data:`FOLLOW_MANOEUVRES`: its car
+following already speeds up and brakes, and IDM plus a fixed throttle tailgates and IDM minus a fixed brake stops in
+the lane); the continuous mode has none (no fixed steering command changes or keeps a lane).
 
 Observation (:meth:`RoadTask._build_layout`): the ego's motion and route frame (the lateral offset from its lane's
 centre is continuous through junctions), the route guidance and advisory speed, the junction and signal ahead, the
@@ -133,6 +134,10 @@ CLASSIC_THROTTLE_FRACTION = 0.5
 CLASSIC_META_ACTIONS: dict[str, str] = {
     "keep_lane": "keep", "change_left": "left", "change_right": "right", "speed_up": "faster", "brake": "slower",
 }  # fmt: skip
+#: the classic manoeuvres of the follow mode: the lane changes and keeping the lane, each on IDM car following (a
+#: fixed throttle or brake added to IDM tailgates or stops in the lane: they were the stage-1 falls of EADRL's
+#: five-manoeuvre follow-mode study, RESULTS.md "The road in the follow mode")
+FOLLOW_MANOEUVRES = ("keep_lane", "change_left", "change_right")
 #: distance cap of the route-guidance feature [m]
 GUIDANCE_RANGE_M = 500.0
 #: positions of the reward terms set once per decision in ``RoadTask.reward_term_names``
@@ -341,8 +346,8 @@ class RoadTask(NavigationTask):
         )
 
     def _build_manoeuvres(self) -> ClassicManoeuvres | None:
-        """Keep lane, change left, change right, speed up and brake as this action mode's actions (none in the
-        continuous mode)."""
+        """Keep lane, change left, change right, speed up and brake as this action mode's actions (the first three
+        in the follow mode, none in the continuous mode)."""
         cfg = self.config
         names = tuple(CLASSIC_META_ACTIONS)
         actions: list[tuple[float, ...]]
@@ -360,14 +365,17 @@ class RoadTask(NavigationTask):
             throttle, edge = CLASSIC_THROTTLE_FRACTION, f"{LANE_ACTION_THRESHOLD:g}"
             # a[1] = +-1: halfway between a change and keep_lane's 0 lies the mode's own threshold
             actions = [(0.0, 0.0), (0.0, 1.0), (0.0, -1.0), (throttle, 0.0), (-throttle, 0.0)]
-            speed, more = ("the speed held", "") if cfg.action_mode == "lane" else ("following the traffic (IDM)", " more")
+            speed = "the speed held" if cfg.action_mode == "lane" else "following the traffic (IDM)"
             descriptions = (
                 f"centred in its lane, {speed}",
                 f"over to the lane on the left (a[1] beyond +{edge}), {speed}",
                 f"over to the lane on the right (a[1] beyond -{edge}), {speed}",
-                f"accelerate at {throttle * cfg.max_accel_m_s2:g} m/s^2{more} in the lane",
-                f"brake at {throttle * cfg.max_decel_m_s2:g} m/s^2{more} in the lane",
+                f"accelerate at {throttle * cfg.max_accel_m_s2:g} m/s^2 in the lane",
+                f"brake at {throttle * cfg.max_decel_m_s2:g} m/s^2 in the lane",
             )
+            if cfg.action_mode == "follow":  # FOLLOW_MANOEUVRES, the first three
+                n = len(FOLLOW_MANOEUVRES)
+                names, actions, descriptions = names[:n], actions[:n], descriptions[:n]
         else:
             # No fixed (acceleration, steering) action changes or even keeps a lane: a held steering fraction turns
             # the car in circles, a lane change needs a steer-and-counter-steer sequence and keeping a lane through
@@ -377,8 +385,8 @@ class RoadTask(NavigationTask):
 
     @property
     def manoeuvres(self) -> ClassicManoeuvres | None:
-        """Keep lane, change left / right, speed up, brake in the lane, follow and meta modes; None in the continuous
-        mode."""
+        """Keep lane, change left / right, speed up, brake in the lane and meta modes; the first three in the follow
+        mode; None in the continuous mode."""
         return self._manoeuvres
 
     @property
