@@ -349,8 +349,9 @@ class RoadTask(NavigationTask):
         """Keep lane, change left, change right, speed up and brake as this action mode's actions (the first three
         in the follow mode, none in the continuous mode)."""
         cfg = self.config
-        names = tuple(CLASSIC_META_ACTIONS)
+        names: tuple[str, ...] = tuple(CLASSIC_META_ACTIONS)
         actions: list[tuple[float, ...]]
+        descriptions: tuple[str, ...]
         if cfg.action_mode == "meta":  # the task's code of meta action k is -1 + 0.5 k (RoadEnv's index k)
             actions = [(-1.0 + 0.5 * META_ACTIONS.index(meta),) for meta in CLASSIC_META_ACTIONS.values()]
             step = f"{cfg.meta_speed_step_m_s:g} m/s"
