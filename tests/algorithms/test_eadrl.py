@@ -77,6 +77,37 @@ def test_stage_one_executes_classic_actions_and_keeps_every_raw_transition() -> 
     assert pool.pairs.column("count").sum() == 300 and pool.n_classic_entries <= 6 * 5
 
 
+def _snapped_actor_actions(model: EADRL, inputs: np.ndarray) -> np.ndarray:
+    """The classic actions nearest to the actor's actions on ``inputs`` (env units)."""
+    assert model.classifier is not None
+    with th.no_grad():
+        scaled = model.actor(th.as_tensor(inputs)).numpy()
+    return model.policy.unscale_action(model.classifier.classic_actions(model.classifier.classify_actions(scaled)))
+
+
+@pytest.mark.parametrize("acts_on", ["classic_state", "observation"])
+def test_stage_one_acts_on_the_classic_state_or_the_observation(acts_on: str) -> None:
+    recorder = ActionRecorder(PartitionedEnv())
+    model = tiny_eadrl(
+        recorder, state_partition="learned", state_radius=0.5, function_learning_noise_std=0.0,
+        max_function_learning_steps=10_000, function_learning_acts_on=acts_on,
+    )  # fmt: skip
+    model.learn(300)
+    model.gradient_steps = 0  # the actor stays as it is while the next steps are recorded
+    model.learn(100, reset_num_timesteps=False)
+    assert model.stage == 1 and model.classifier is not None
+    obs = np.array([o for o, _ in recorder.records[300:]], dtype=np.float32)
+    executed = np.array([a for _, a in recorder.records[300:]])
+    by_input = {
+        "observation": _snapped_actor_actions(model, obs),
+        "classic_state": _snapped_actor_actions(model, model.classifier.classic_states(model.pool.state_ids[300:400, 0], obs)),
+    }
+    assert (by_input["observation"] != by_input["classic_state"]).any()  # the two inputs give other actions here
+    np.testing.assert_array_equal(executed, by_input[acts_on])
+    # predict is what the agent executes (without the noise)
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], by_input[acts_on])
+
+
 def test_stage_one_batches_mix_classic_views_and_raw_rows() -> None:
     model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=10_000, batch_size=64)
     model.learn(200)
@@ -301,6 +332,7 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
             "final_regression_weight needs function_learning_update='classic'",
         ),
         ({"function_learning_update": "sarsa"}, "function_learning_update must be one of"),
+        ({"function_learning_acts_on": "leader"}, "function_learning_acts_on must be one of"),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
     ],

@@ -47,6 +47,8 @@ ClassicActionMode = Literal["auto", "declared", "grid"]
 _CLASSIC_ACTION_MODES = ("auto", "declared", "grid")
 FunctionLearningUpdate = Literal["classic", "td3"]
 _FUNCTION_LEARNING_UPDATES = ("classic", "td3")
+FunctionLearningInput = Literal["classic_state", "observation"]
+_FUNCTION_LEARNING_INPUTS = ("classic_state", "observation")
 
 #: the reason ``EADRL.switch_reason`` gives for each way the function learning stage can end
 SWITCH_REASONS = {
@@ -123,15 +125,16 @@ class EADRL(DRL):
     the env's declared classic manoeuvres (``env.classic_manoeuvres``) or, for an env that declares none, a grid of
     ``n_action_bins`` per dimension. It classifies every transition of both stages.
 
-    **Function learning stage (stage 1).** The actor acts on the observation's classic state; its action (plus
-    ``function_learning_noise_std`` Gaussian noise, our choice: the paper names no exploration here, and without it
-    a deterministic actor would try one action per classic state) is replaced by the nearest classic action, which
-    the env executes. Before ``learning_starts`` the actions are uniform random, snapped likewise. Every raw
-    transition is kept in the pool (:class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`)
-    with its sub-space ids; TD3 trains on batches of which ``function_learning_classic_fraction`` are classic views
-    (classic states and actions, one per (state, action) sub-space pair by sampling weights) and the rest raw rows,
-    so the networks know raw observations at the switch. ``predict`` returns the classic action of the
-    observation's classic state (what the agent executes).
+    **Function learning stage (stage 1).** The actor acts on the observation's classic state (or, with
+    ``function_learning_acts_on="observation"``, on the observation itself, the input it acts on after the switch);
+    its action (plus ``function_learning_noise_std`` Gaussian noise, our choice: the paper names no exploration
+    here, and without it a deterministic actor would try one action per classic state) is replaced by the nearest
+    classic action, which the env executes. Before ``learning_starts`` the actions are uniform random, snapped
+    likewise. Every raw transition is kept in the pool
+    (:class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`) with its sub-space ids; TD3
+    trains on batches of which ``function_learning_classic_fraction`` are classic views (classic states and actions,
+    one per (state, action) sub-space pair by sampling weights) and the rest raw rows, so the networks know raw
+    observations at the switch. ``predict`` returns the classic action the agent executes (without the noise).
 
     **Stage-1 update** (our choice; ``function_learning_update="classic"``). Stage 1's data hold the classic
     actions only, so TD3's own update bootstraps on, and climbs the critic towards, actions the critic never saw
@@ -222,6 +225,9 @@ class EADRL(DRL):
         ``function_learning_update="classic"``
     :param function_learning_update: stage 1's update, ``"classic"`` (targets and actor on the classic actions) or
         ``"td3"`` (TD3's)
+    :param function_learning_acts_on: what the actor acts on in stage 1 (and ``predict`` then), ``"classic_state"``
+        (the observation's classic state, the paper's) or ``"observation"`` (the observation, so that the switch
+        changes the deployed policy only by no longer snapping its action)
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -268,6 +274,7 @@ class EADRL(DRL):
         final_regression_weight: float = 0.0,
         release_explorer: bool = False,
         function_learning_update: FunctionLearningUpdate = "classic",
+        function_learning_acts_on: FunctionLearningInput = "classic_state",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -288,6 +295,10 @@ class EADRL(DRL):
             raise ValueError(f"state_partition must be one of {_STATE_PARTITION_MODES}, got {state_partition!r}")
         if classic_actions not in _CLASSIC_ACTION_MODES:
             raise ValueError(f"classic_actions must be one of {_CLASSIC_ACTION_MODES}, got {classic_actions!r}")
+        if function_learning_acts_on not in _FUNCTION_LEARNING_INPUTS:
+            raise ValueError(
+                f"function_learning_acts_on must be one of {_FUNCTION_LEARNING_INPUTS}, got {function_learning_acts_on!r}"
+            )
         for name, value in [
             ("min_function_learning_steps", min_function_learning_steps),
             ("max_function_learning_steps", max_function_learning_steps),
@@ -363,6 +374,7 @@ class EADRL(DRL):
         self.final_regression_weight = float(final_regression_weight)
         self.release_explorer = release_explorer
         self.function_learning_update: FunctionLearningUpdate = function_learning_update
+        self.function_learning_acts_on: FunctionLearningInput = function_learning_acts_on
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
@@ -547,14 +559,16 @@ class EADRL(DRL):
         return min(1.0, (self.num_timesteps - self.switch_step) / self.handoff_steps)
 
     def _classic_behaviour(self, learning_starts: int, n_envs: int) -> np.ndarray:
-        """Scaled classic actions of the current observations' classic states (stage 1's behaviour)."""
+        """Scaled classic actions of the actor on the stage-1 inputs (stage 1's behaviour)."""
         assert self.classifier is not None and self._state_ids is not None
-        obs = self._classifier_obs()
         if self.num_timesteps < learning_starts:
             scaled = self.policy.scale_action(np.array([self.action_space.sample() for _ in range(n_envs)]))
         else:
-            classic_states = self.classifier.classic_states(self._state_ids, obs)
-            actions, _ = self.policy.predict(self._normalise(classic_states), deterministic=True)
+            if self.function_learning_acts_on == "observation":
+                inputs = self._last_obs  # as the policy sees them
+            else:
+                inputs = self._normalise(self.classifier.classic_states(self._state_ids, self._classifier_obs()))
+            actions, _ = self.policy.predict(inputs, deterministic=True)  # type: ignore[arg-type]
             scaled = self.policy.scale_action(actions)
             if self.function_learning_noise_std > 0:
                 scaled = np.clip(scaled + np.random.normal(0.0, self.function_learning_noise_std, scaled.shape), -1.0, 1.0)
@@ -623,7 +637,8 @@ class EADRL(DRL):
         episode_start: np.ndarray | None = None,
         deterministic: bool = False,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """TD3's ``predict`` in stage 2; in stage 1 the classic action of the observation's classic state.
+        """TD3's ``predict`` in stage 2; in stage 1 the classic action nearest to the actor's on the stage-1 inputs
+        (the observation's classic state, or the observation: ``function_learning_acts_on``).
 
         Stage 1 does not change the classifier (an observation in no known sub-space is its own classic state).
         """
@@ -632,10 +647,11 @@ class EADRL(DRL):
         if isinstance(observation, dict):
             raise ValueError("EADRL predicts from flat Box observations, got a dict")
         obs = np.asarray(observation)
-        batch = obs.reshape(-1, obs.shape[-1])
-        raw = self._normalise(batch, inverse=True)
-        classic_states = self.classifier.classic_states(self.classifier.classify_states(raw), raw)
-        actions, _ = self.policy.predict(self._normalise(classic_states), deterministic=deterministic)
+        inputs = obs.reshape(-1, obs.shape[-1])
+        if self.function_learning_acts_on == "classic_state":
+            raw = self._normalise(inputs, inverse=True)
+            inputs = self._normalise(self.classifier.classic_states(self.classifier.classify_states(raw), raw))
+        actions, _ = self.policy.predict(inputs, deterministic=deterministic)
         snapped = self.classifier.classic_actions(self.classifier.classify_actions(self.policy.scale_action(actions)))
         unscaled = self.policy.unscale_action(snapped)
         return (unscaled if obs.ndim > 1 else unscaled[0]), state
