@@ -12,8 +12,12 @@ drawdown is dominated by the fall before learning starts, which every algorithm 
 With ``--segments`` the dispersion across time is also computed per segment of the budget (evaluations from one
 boundary to the next, both included), which says in which phase of training a difference arises.
 
+With ``--windows`` each algorithm's evaluation episodes in each window of steps (both ends included), pooled over
+its runs, give a mean return and the share of episodes that ended in a collision (a crash on the road).
+
     python scripts/stability_goal.py runs/study/*/stability.json --after-switch
     python scripts/stability_goal.py runs/study/eadrl-SeaEncounter-v0/stability.json --segments 0,15000,30000,45000,60000
+    python scripts/stability_goal.py runs/study/eadrl-RoadAdverse-v0/stability.json --windows 3000-15000 45000-60000
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from eadrl.evaluation.compare import evaluation_curve
 from eadrl.evaluation.stability import bootstrap_interval, dispersion_across_time, max_drawdown
@@ -101,6 +106,35 @@ def segment_dispersion(stability: dict[str, Any], env_dir: Path, boundaries: lis
     return result
 
 
+def window_means(stability: dict[str, Any], env_dir: Path, windows: list[tuple[int, int]]) -> dict[str, list[str]]:
+    """Per algorithm and window (first, last env step), "mean return; collision share" of its evaluation episodes."""
+    result: dict[str, list[str]] = {}
+    for name in stability["algorithms"]:
+        runs = [pd.read_csv(done.parent / "evaluations.csv") for done in sorted((env_dir / name).glob("seed_*/done.json"))]
+        episodes = pd.concat(runs, ignore_index=True)
+        cells = []
+        for first, last in windows:
+            inside = episodes[(episodes["step"] >= first) & (episodes["step"] <= last)]
+            if inside.empty:
+                cells.append("-")
+                continue
+            collided = (inside["collision"].fillna(0.0) > 0).mean()
+            cells.append(f"{inside['return'].mean():.1f}; {100 * collided:.0f} %")
+        result[name] = cells
+    return result
+
+
+def window_list(text: str) -> tuple[int, int]:
+    """``"3000-15000"`` -> (3000, 15000): a first and a last env step, the first not after the last."""
+    try:
+        first, last = (int(part) for part in text.split("-"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a window of env steps such as 3000-15000, got {text!r}") from None
+    if first > last:
+        raise argparse.ArgumentTypeError(f"a window's first step must not be after its last, got {text!r}")
+    return first, last
+
+
 def boundary_list(text: str) -> list[int]:
     """``"0,15000,30000"`` -> [0, 15000, 30000]: at least two strictly increasing env steps."""
     try:
@@ -117,6 +151,7 @@ def main() -> None:
     parser.add_argument("files", nargs="+", type=Path, help="stability.json files written by eadrl compare")
     parser.add_argument("--after-switch", action="store_true", help="also the curve metrics from EADRL's median switch")
     parser.add_argument("--segments", type=boundary_list, help="also the dispersion across time between these steps")
+    parser.add_argument("--windows", type=window_list, nargs="+", help="also the mean return and collision share in these")
     args = parser.parse_args()
     print("| env | runs | dispersion across time (goal: ratio <= 0.5) | maximum drawdown (goal: ratio <= 0.5) | final IQM "
           "(goal: at least TD3's lower bound) |")  # fmt: skip
@@ -153,6 +188,13 @@ def main() -> None:
         for path, stability in stabilities:
             for name, segments in sorted(segment_dispersion(stability, path.parent, bounds).items()):
                 print(f"| {stability['env']} | {name} | " + " | ".join(interval(segment) for segment in segments) + " |")
+    if args.windows:
+        print("\nEvaluation episodes by window of env steps, pooled over the runs: mean return; share with a collision:\n")
+        print("| env | runs | " + " | ".join(f"{a}-{b}" for a, b in args.windows) + " |")
+        print("|---|---|" + "---|" * len(args.windows))
+        for path, stability in stabilities:
+            for name, cells in sorted(window_means(stability, path.parent, args.windows).items()):
+                print(f"| {stability['env']} | {name} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

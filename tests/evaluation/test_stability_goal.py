@@ -21,11 +21,14 @@ def _load_script():
     return module
 
 
-def _run(env_dir: Path, label: str, seed: int, returns: list[float]) -> None:
-    """One finished run folder: one evaluation episode per 1,000 steps with the given returns."""
+def _run(env_dir: Path, label: str, seed: int, returns: list[float], collisions: list[float] | None = None) -> None:
+    """One finished run folder: one evaluation episode per 1,000 steps with the given returns (and collisions)."""
     run = env_dir / label / f"seed_{seed}"
     run.mkdir(parents=True)
-    rows = ["step,episode,seed,return"] + [f"{1000 * k},0,2000000,{r}" for k, r in enumerate(returns)]
+    flags = collisions or [0.0] * len(returns)
+    rows = ["step,episode,seed,return,collision"] + [
+        f"{1000 * k},0,2000000,{r},{c}" for k, (r, c) in enumerate(zip(returns, flags, strict=True))
+    ]
     (run / "evaluations.csv").write_text("\n".join(rows) + "\n")
     (run / "done.json").write_text(json.dumps({"label": label, "seed": seed}))
 
@@ -50,3 +53,24 @@ def test_bad_segment_boundaries_are_refused_with_what_was_expected(tmp_path: Pat
         )
         assert done.returncode == 2
         assert "strictly increasing env steps" in done.stderr or "comma-separated env steps" in done.stderr
+
+
+def test_window_means_pool_the_runs_episodes_between_both_ends(tmp_path: Path) -> None:
+    _run(tmp_path, "X", 0, [10.0, 20.0, 30.0, 40.0], [0.0, 1.0, 0.0, 0.0])
+    _run(tmp_path, "X", 1, [0.0, 0.0, -30.0, 50.0], [0.0, 0.0, 1.0, 0.0])
+    module = _load_script()
+    cells = module.window_means({"algorithms": {"X": {}}}, tmp_path, [(1000, 2000), (3000, 3000), (5000, 9000)])
+    # steps 1000-2000: returns 20, 30, 0, -30 (mean 5), two of four collided; step 3000: 40 and 50; none after
+    assert cells["X"] == ["5.0; 50 %", "45.0; 0 %", "-"]
+
+
+def test_bad_windows_are_refused_with_what_was_expected(tmp_path: Path) -> None:
+    (tmp_path / "stability.json").write_text("{}")
+    for bad in ("3000", "15000-3000", "a-b"):
+        done = subprocess.run(
+            [sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), "--windows", bad],
+            capture_output=True,
+            text=True,
+        )
+        assert done.returncode == 2
+        assert "a window of env steps" in done.stderr or "must not be after its last" in done.stderr
