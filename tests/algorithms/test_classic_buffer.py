@@ -99,6 +99,28 @@ def test_classic_views_and_raw_rows_are_mixed() -> None:
         buffer.classic_fraction = 1.5
 
 
+@pytest.mark.parametrize("fraction", [0.0, 0.25, 1.0])
+def test_a_batch_with_its_classic_states_is_the_same_draw_and_maps_raw_rows_to_their_cells(fraction: float) -> None:
+    buffer = pool(classic_fraction=fraction)
+    for k in range(6):
+        add(buffer, [k], [k % 5], [float(k)], [k + 1], [False])
+    buffer.add(np.array([[-9.5, 0.0]]), np.array([[-9.5, 0.0]]), np.array([[0.0]]), np.array([0.0]), np.array([False]), [{}])
+    np.random.seed(4)
+    plain = buffer.sample(64)
+    np.random.seed(4)
+    samples, states = buffer.sample_with_classic_states(64)
+    for a, b in zip(plain[:5], samples[:5], strict=True):  # the same draws as sample
+        np.testing.assert_array_equal(a.numpy(), b.numpy())
+    n_classic = round(fraction * 64)
+    np.testing.assert_array_equal(states[:n_classic].numpy(), samples.observations[:n_classic].numpy())
+    # a raw row of state id k (x = -k) gets the classic state of k (x = 10 + k); the row without ids keeps its own
+    raw_x, state_x = samples.observations[n_classic:, 0].numpy(), states[n_classic:, 0].numpy()
+    expected = np.where(raw_x == -9.5, -9.5, 10.0 - raw_x)
+    np.testing.assert_array_equal(state_x, expected)
+    if fraction < 1.0:
+        assert (raw_x == -9.5).any() and (raw_x > -9.5).any()
+
+
 def test_rows_without_ids_never_enter_the_classic_part() -> None:
     buffer = pool(classic_fraction=1.0)
     buffer.add(np.array([[-1.0, 0.0]]), np.array([[-1.0, 0.0]]), np.array([[0.0]]), np.array([0.0]), np.array([False]), [{}])

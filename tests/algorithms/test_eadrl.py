@@ -333,6 +333,7 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ),
         ({"function_learning_update": "sarsa"}, "function_learning_update must be one of"),
         ({"function_learning_acts_on": "leader"}, "function_learning_acts_on must be one of"),
+        ({"regression_target_state": "cell"}, "regression_target_state must be one of"),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
     ],
@@ -431,6 +432,30 @@ def test_stage_one_actor_learns_the_best_classic_action() -> None:
     model.learn(600)
     assert float(model.actor(th.zeros(1, 1)).item()) == pytest.approx(0.0, abs=0.02)
     assert model.predict(np.zeros(1, dtype=np.float32), deterministic=True)[0][0] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("target_state", ["observation", "classic_state"])
+def test_the_regression_targets_are_taken_at_the_rows_observation_or_classic_state(target_state: str) -> None:
+    model = tiny_eadrl(
+        PartitionedEnv(), state_partition="learned", state_radius=0.5, max_function_learning_steps=10_000,
+        regression_target_state=target_state,
+    )  # fmt: skip
+    model.learn(200)
+    assert model.classifier is not None
+    asked: list[th.Tensor] = []
+    q1_forward = model.critic.q1_forward
+
+    def spy(obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        if len(obs) == model.batch_size * model.classifier.n_classic_actions:  # the best-manoeuvre query
+            asked.append(obs.clone())
+        return q1_forward(obs, actions)
+
+    model.critic.q1_forward = spy  # type: ignore[method-assign]
+    model.learn(20, reset_num_timesteps=False)
+    assert asked
+    states, table = th.cat(asked), th.as_tensor(model.classifier.states.states)  # leaders only ever join
+    is_classic_state = (states[:, None, :] == table[None, :, :]).all(dim=2).any(dim=1).all().item()
+    assert is_classic_state == (target_state == "classic_state")
 
 
 @pytest.mark.parametrize(("switch", "release_steps"), [(200, 400), (300, None)])  # None: as long as stage 1

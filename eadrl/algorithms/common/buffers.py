@@ -84,6 +84,11 @@ class ActiveTransitionReplayBuffer(ReplayBuffer):
         :return: the transitions
         :raise ValueError: if the buffer holds no valid transition
         """
+        batch_inds, env_indices = self._draw_valid_pairs(batch_size)
+        return self._get_samples(batch_inds, env=env, env_indices=env_indices)
+
+    def _draw_valid_pairs(self, batch_size: int) -> tuple[np.ndarray, np.ndarray]:
+        """``batch_size`` valid (position, env) pairs drawn uniformly (with replacement), as :meth:`sample` uses."""
         if self.size() == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         batch_inds, env_indices = self._draw_pairs(batch_size)
@@ -104,7 +109,7 @@ class ActiveTransitionReplayBuffer(ReplayBuffer):
             batch_inds[missing[: accepted.size]] = proposed_inds[accepted]
             env_indices[missing[: accepted.size]] = proposed_envs[accepted]
             missing = missing[accepted.size :]
-        return self._get_samples(batch_inds, env=env, env_indices=env_indices)
+        return batch_inds, env_indices
 
     def _draw_pairs(self, count: int) -> tuple[np.ndarray, np.ndarray]:
         """Draw (position, env) pairs with the same numpy calls, in the same order, as ReplayBuffer.sample/_get_samples.

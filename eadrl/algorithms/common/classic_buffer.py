@@ -184,16 +184,40 @@ class ClassicBehaviourReplayBuffer(ActiveTransitionReplayBuffer):
         :return: the transitions, classic part first
         :raise ValueError: the ring is empty
         """
+        return self._sample(batch_size, env)[0]
+
+    def sample_with_classic_states(
+        self, batch_size: int, env: VecNormalize | None = None
+    ) -> tuple[ReplayBufferSamples, th.Tensor]:
+        """:meth:`sample` (the same draws), and the classic state of each row's state, normalised as the
+        observations: a classic view's own observation, a raw row's the classic state of its state sub-space (its
+        observation where it has none)."""
+        samples, n_classic, (batch_inds, env_inds) = self._sample(batch_size, env)
+        if batch_inds.size == 0:
+            return samples, samples.observations
+        ids = self.state_ids[batch_inds, env_inds]
+        states = self.observations[batch_inds, env_inds].astype(np.float32)
+        known = ids != UNKNOWN
+        states[known] = self.classic_states_table[ids[known]]
+        raw_states = self.to_torch(np.asarray(self._normalize_obs(states, env), dtype=np.float32))
+        return samples, th.cat((samples.observations[:n_classic], raw_states))
+
+    def _sample(
+        self, batch_size: int, env: VecNormalize | None
+    ) -> tuple[ReplayBufferSamples, int, tuple[np.ndarray, np.ndarray]]:
+        """The batch of :meth:`sample`, its number of classic views (first) and the (position, env) of its raw rows."""
         n_classic = round(self._classic_fraction * batch_size)
         if n_classic and self._classic_rows_cdf() is None:
             n_classic = 0
-        if n_classic == 0:
-            return super().sample(batch_size, env)
-        classic = self._classic_samples(n_classic, env)
-        if n_classic == batch_size:
-            return classic
-        ordinary = super().sample(batch_size - n_classic, env)
-        return ReplayBufferSamples(*(th.cat((a, b)) for a, b in zip(classic[:5], ordinary[:5], strict=True)))
+        classic = self._classic_samples(n_classic, env) if n_classic else None
+        if classic is not None and n_classic == batch_size:
+            return classic, n_classic, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+        rows = self._draw_valid_pairs(batch_size - n_classic)
+        ordinary = self._get_samples(rows[0], env=env, env_indices=rows[1])
+        if classic is None:
+            return ordinary, 0, rows
+        batch = ReplayBufferSamples(*(th.cat((a, b)) for a, b in zip(classic[:5], ordinary[:5], strict=True)))
+        return batch, n_classic, rows
 
     def _classic_rows_cdf(self) -> NDArray[np.float64] | None:
         """Cumulative sampling weights of the keyed rows (weight 1 / rows of the row's pair); None: no keyed row."""

@@ -49,6 +49,8 @@ FunctionLearningUpdate = Literal["classic", "td3"]
 _FUNCTION_LEARNING_UPDATES = ("classic", "td3")
 FunctionLearningInput = Literal["classic_state", "observation"]
 _FUNCTION_LEARNING_INPUTS = ("classic_state", "observation")
+RegressionTargetState = Literal["observation", "classic_state"]
+_REGRESSION_TARGET_STATES = ("observation", "classic_state")
 
 #: the reason ``EADRL.switch_reason`` gives for each way the function learning stage can end
 SWITCH_REASONS = {
@@ -225,6 +227,8 @@ class EADRL(DRL):
         ``function_learning_update="classic"``
     :param function_learning_update: stage 1's update, ``"classic"`` (targets and actor on the classic actions) or
         ``"td3"`` (TD3's)
+    :param regression_target_state: where the actor's regression target (the critic's best classic action) is
+        taken for a raw batch row: at its observation (``"observation"``) or at its classic state (``"classic_state"``)
     :param function_learning_acts_on: what the actor acts on in stage 1 (and ``predict`` then), ``"classic_state"``
         (the observation's classic state, the paper's) or ``"observation"`` (the observation, so that the switch
         changes the deployed policy only by no longer snapping its action)
@@ -275,6 +279,7 @@ class EADRL(DRL):
         release_explorer: bool = False,
         function_learning_update: FunctionLearningUpdate = "classic",
         function_learning_acts_on: FunctionLearningInput = "classic_state",
+        regression_target_state: RegressionTargetState = "observation",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -295,6 +300,10 @@ class EADRL(DRL):
             raise ValueError(f"state_partition must be one of {_STATE_PARTITION_MODES}, got {state_partition!r}")
         if classic_actions not in _CLASSIC_ACTION_MODES:
             raise ValueError(f"classic_actions must be one of {_CLASSIC_ACTION_MODES}, got {classic_actions!r}")
+        if regression_target_state not in _REGRESSION_TARGET_STATES:
+            raise ValueError(
+                f"regression_target_state must be one of {_REGRESSION_TARGET_STATES}, got {regression_target_state!r}"
+            )
         if function_learning_acts_on not in _FUNCTION_LEARNING_INPUTS:
             raise ValueError(
                 f"function_learning_acts_on must be one of {_FUNCTION_LEARNING_INPUTS}, got {function_learning_acts_on!r}"
@@ -375,6 +384,7 @@ class EADRL(DRL):
         self.release_explorer = release_explorer
         self.function_learning_update: FunctionLearningUpdate = function_learning_update
         self.function_learning_acts_on: FunctionLearningInput = function_learning_acts_on
+        self.regression_target_state: RegressionTargetState = regression_target_state
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
@@ -707,7 +717,11 @@ class EADRL(DRL):
         actor_losses, critic_losses, explorer_losses = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            data = self.pool.sample(batch_size, env=self._vec_normalize_env)
+            if self.regression_target_state == "classic_state":
+                data, target_states = self.pool.sample_with_classic_states(batch_size, env=self._vec_normalize_env)
+            else:
+                data = self.pool.sample(batch_size, env=self._vec_normalize_env)
+                target_states = data.observations
             with th.no_grad():
                 noise = th.randn_like(data.actions).mul_(self.target_policy_noise)
                 noisy = self.actor_target(data.next_observations) + noise.clamp(
@@ -727,7 +741,7 @@ class EADRL(DRL):
             if self._n_updates % self.policy_delay == 0:
                 with th.no_grad():
                     n, m = len(data.observations), len(points)
-                    q_each = self.critic.q1_forward(data.observations.repeat_interleave(m, dim=0), points.repeat(n, 1))
+                    q_each = self.critic.q1_forward(target_states.repeat_interleave(m, dim=0), points.repeat(n, 1))
                     best = points[q_each.view(n, m).argmax(dim=1)]
                 actions = self.actor(data.observations)
                 actor_loss = F.mse_loss(actions, best)
