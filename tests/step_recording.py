@@ -1,8 +1,10 @@
 """Step-for-step recordings of env outputs, shared by the sea and road regression tests (issue 13).
 
 Each case of a test module yields canonical JSON lines (:func:`line`) of its resets and steps; a recording keeps a
-64-bit digest (SHA-256, first 16 hex digits) of every line and the platform signature it was made on. The test of
-a module compares a fresh run's digests with the recording (:func:`read_recording`, :func:`assert_lines_match`);
+64-bit digest (SHA-256, first 16 hex digits) of every line and the platform signature it was made on, and a fixture
+holds one recording per signature (numpy's SIMD kernels change the last bits: an AVX-512 machine's sea steps differ
+from an AVX2 machine's within a few steps). The test of a module compares a fresh run's digests with the recording
+of its machine's signature (:func:`read_recording`, :func:`assert_lines_match`);
 ``python -m tests.envs.<world>.test_step_regression --record`` (or ``--print CASE``) goes through
 :func:`command_line`.
 """
@@ -65,13 +67,23 @@ def digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def read_recording(fixture: Path, signature: dict[str, Any]) -> dict[str, list[str]]:
-    """Per case, the recorded digests of its lines; the calling test is skipped on another platform signature."""
+def _recordings(fixture: Path) -> list[dict[str, Any]]:
+    """The fixture's recordings, each ``{"signature": ..., "cases": ...}`` (none if the file does not exist)."""
+    if not fixture.is_file():
+        return []
     with gzip.open(fixture, "rt", encoding="utf-8") as file:
-        data = json.load(file)
-    if data["signature"] != signature:
-        pytest.skip(f"recorded on {data['signature']}, this machine is {signature}: bit-exact results may differ")
-    return data["cases"]
+        return list(json.load(file)["recordings"])
+
+
+def read_recording(fixture: Path, signature: dict[str, Any]) -> dict[str, list[str]]:
+    """Per case, the digests of its lines recorded on ``signature``; the calling test is skipped where the fixture
+    has no recording of it."""
+    recordings = _recordings(fixture)
+    for recording in recordings:
+        if recording["signature"] == signature:
+            return dict(recording["cases"])
+    known = [recording["signature"] for recording in recordings]
+    pytest.skip(f"no recording for this machine ({signature}) in {fixture.name}, only for {known}: record one")
 
 
 def assert_lines_match(case: str, lines: Iterator[str], expected: list[str]) -> None:
@@ -83,13 +95,15 @@ def assert_lines_match(case: str, lines: Iterator[str], expected: list[str]) -> 
 
 
 def command_line(cases: Mapping[str, Callable[[], Iterator[str]]], fixture: Path, signature: dict[str, Any]) -> None:
-    """``--print CASE`` prints a case's lines; ``--record`` writes the recording of every case to ``fixture``."""
+    """``--print CASE`` prints a case's lines; ``--record`` writes the recording of every case on this machine's
+    ``signature`` to ``fixture`` (replacing an earlier one of the same signature, keeping the others')."""
     if "--print" in sys.argv:
         for text in cases[sys.argv[sys.argv.index("--print") + 1]]():
             print(text)
     elif "--record" in sys.argv:
         fixture.parent.mkdir(parents=True, exist_ok=True)
         recorded = {name: [digest(text) for text in case()] for name, case in cases.items()}
+        others = [recording for recording in _recordings(fixture) if recording["signature"] != signature]
         with gzip.open(fixture, "wt", encoding="utf-8", compresslevel=9) as file:
-            json.dump({"signature": signature, "cases": recorded}, file, separators=(",", ":"))
+            json.dump({"recordings": [*others, {"signature": signature, "cases": recorded}]}, file, separators=(",", ":"))
         print({name: len(lines) for name, lines in recorded.items()}, fixture.stat().st_size, "bytes")

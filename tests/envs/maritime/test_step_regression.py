@@ -12,8 +12,9 @@ issue 13). Regenerate it only for an intended change of the envs' results::
     python -m tests.envs.maritime.test_step_regression --record
 
 Bit-exact results depend on the machine: numpy picks its SIMD kernels (exp, sin, ...) and OpenBLAS its matrix
-kernels by CPU. The recording keeps the :func:`~tests.step_recording.platform_signature` it was made on, and the
-test is skipped on a machine with another one (record there to check a change on it).
+kernels by CPU. The fixture keeps one recording per :func:`~tests.step_recording.platform_signature`, and the
+test is skipped on a machine with none (record there, at a commit whose results are trusted, to check a change on
+it; ``--record`` replaces only this machine's recording).
 
 To see *what* differs, print the lines of a case (``--print CASE``) here and in a worktree of the recorded commit
 and diff the two.
@@ -205,7 +206,7 @@ CASES = _cases()
 
 @pytest.fixture(scope="module")
 def recording() -> dict[str, list[str]]:
-    """Per case, the digests of its lines (the test is skipped on a machine of another platform signature)."""
+    """Per case, the digests of its lines (the test is skipped on a machine whose signature has no recording)."""
     return read_recording(FIXTURE, platform_signature())
 
 

@@ -12,9 +12,10 @@ the road part of issue 13). Regenerate it only for an intended change of the env
     python -m tests.envs.road.test_step_regression --record
 
 SUMO is deterministic per seed (the same lines in repeated runs and processes), but bit-exact floats depend on the
-machine (numpy's SIMD kernels, glibc's FMA variants of sin / cos / atan, the SUMO build): the recording keeps the
-platform signature it was made on, libsumo's version included, and the test is skipped on a machine with another
-one (record there to check a change on it). To see *what* differs, print the lines of a case (``--print CASE``)
+machine (numpy's SIMD kernels, glibc's FMA variants of sin / cos / atan, the SUMO build): the fixture keeps one
+recording per platform signature, libsumo's version included, and the test is skipped on a machine with none
+(record there, at a commit whose results are trusted, to check a change on it; ``--record`` replaces only this
+machine's recording). To see *what* differs, print the lines of a case (``--print CASE``)
 here and in a worktree of the recorded commit and diff the two.
 """
 
@@ -99,7 +100,7 @@ CASES = _cases()
 
 @pytest.fixture(scope="module")
 def recording() -> dict[str, list[str]]:
-    """Per case, the digests of its lines (the test is skipped on a machine of another platform signature)."""
+    """Per case, the digests of its lines (the test is skipped on a machine whose signature has no recording)."""
     return read_recording(FIXTURE, signature())
 
 
