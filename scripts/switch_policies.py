@@ -70,6 +70,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--config", help="env config YAML (as for eadrl compare)")
     parser.add_argument("--episodes", type=int, default=20, help="validation episodes")
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
     model = EADRL.load(args.model, device="cpu")
     config = load_env_config(args.config, args.env) if args.config else None
     env = make_evaluation_env(args.env, config=config)

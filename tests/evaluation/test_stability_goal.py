@@ -2,23 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "stability_goal.py"
+from tests.script_loading import SCRIPTS, load_script
 
-
-def _load_script():
-    spec = importlib.util.spec_from_file_location("stability_goal", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+SCRIPT = SCRIPTS / "stability_goal.py"
 
 
 def _run(env_dir: Path, label: str, seed: int, returns: list[float], collisions: list[float] | None = None) -> None:
@@ -37,40 +31,30 @@ def test_segment_dispersion_is_the_iqr_of_each_segments_differences(tmp_path: Pa
     # differences of run A: +0, +4, +0, +4 over 0-2000 and 2000-4000; run B: steady climbing by 2 (IQR 0)
     _run(tmp_path, "X", 0, [0.0, 0.0, 4.0, 4.0, 8.0])
     _run(tmp_path, "X", 1, [0.0, 2.0, 4.0, 6.0, 8.0])
-    module = _load_script()
+    module = load_script("stability_goal")
     segments = module.segment_dispersion({"algorithms": {"X": {}}}, tmp_path, [0, 2000, 4000])
     # one segment of run A holds the differences {0, 4}: IQR (linear) = 2; run B's are {2, 2}: 0; mean over runs 1
     assert [segment["mean"] for segment in segments["X"]] == pytest.approx([1.0, 1.0])
 
 
-def test_bad_segment_boundaries_are_refused_with_what_was_expected(tmp_path: Path) -> None:
-    (tmp_path / "stability.json").write_text("{}")
-    for bad in ("0", "0,0", "15000,0", "0,a"):
-        done = subprocess.run(
-            [sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), "--segments", bad],
-            capture_output=True,
-            text=True,
-        )
-        assert done.returncode == 2
-        assert "strictly increasing env steps" in done.stderr or "comma-separated env steps" in done.stderr
-
-
 def test_window_means_pool_the_runs_episodes_between_both_ends(tmp_path: Path) -> None:
     _run(tmp_path, "X", 0, [10.0, 20.0, 30.0, 40.0], [0.0, 1.0, 0.0, 0.0])
     _run(tmp_path, "X", 1, [0.0, 0.0, -30.0, 50.0], [0.0, 0.0, 1.0, 0.0])
-    module = _load_script()
+    module = load_script("stability_goal")
     cells = module.window_means({"algorithms": {"X": {}}}, tmp_path, [(1000, 2000), (3000, 3000), (5000, 9000)])
     # steps 1000-2000: returns 20, 30, 0, -30 (mean 5), two of four collided; step 3000: 40 and 50; none after
     assert cells["X"] == ["5.0; 50 %", "45.0; 0 %", "-"]
 
 
-def test_bad_windows_are_refused_with_what_was_expected(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("option", "bad", "expected"),
+    [("--segments", bad, "strictly increasing env steps|comma-separated env steps") for bad in ("0", "0,0", "15000,0", "0,a")]
+    + [("--windows", bad, "a window of env steps|must not be after its last") for bad in ("3000", "15000-3000", "a-b")],
+)  # fmt: skip
+def test_bad_segments_and_windows_are_refused_with_what_was_expected(
+    tmp_path: Path, option: str, bad: str, expected: str
+) -> None:
     (tmp_path / "stability.json").write_text("{}")
-    for bad in ("3000", "15000-3000", "a-b"):
-        done = subprocess.run(
-            [sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), "--windows", bad],
-            capture_output=True,
-            text=True,
-        )
-        assert done.returncode == 2
-        assert "a window of env steps" in done.stderr or "must not be after its last" in done.stderr
+    done = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), option, bad],
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 2 and re.search(expected, done.stderr)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,18 +11,10 @@ import pytest
 
 from eadrl.algorithms import EADRL
 from tests.algorithms.envs import ActionRecorder, PartitionedEnv
+from tests.script_loading import SCRIPTS, load_script
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "switch_policies.py"
 GRID = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # PartitionedEnv's classic actions (5 bins)
 EPISODE_STEPS = 20
-
-
-def _load_script():
-    spec = importlib.util.spec_from_file_location("switch_policies", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _model(switch_at: int) -> EADRL:
@@ -34,7 +27,7 @@ def _model(switch_at: int) -> EADRL:
 
 
 def test_the_three_policies_act_as_stage_one_the_actor_and_the_snapped_actor() -> None:
-    module = _load_script()
+    module = load_script("switch_policies")
     model = _model(switch_at=300)
     assert model.switch_step == 300
     recorder = ActionRecorder(PartitionedEnv(EPISODE_STEPS))
@@ -53,6 +46,15 @@ def test_the_three_policies_act_as_stage_one_the_actor_and_the_snapped_actor() -
 
 
 def test_a_model_that_has_not_switched_is_refused() -> None:
-    module = _load_script()
+    module = load_script("switch_policies")
     with pytest.raises(ValueError, match="the model has not switched"):
         module.evaluate_at_switch(_model(switch_at=10_000), PartitionedEnv(), [0])
+
+
+def test_fewer_than_one_episode_is_refused(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, str(SCRIPTS / "switch_policies.py"), str(tmp_path / "model.zip"), "--env", "Pendulum-v1",
+         "--episodes", "0"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 2 and "--episodes must be at least 1, got 0" in done.stderr
