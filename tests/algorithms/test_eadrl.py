@@ -334,6 +334,10 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"function_learning_update": "sarsa"}, "function_learning_update must be one of"),
         ({"function_learning_acts_on": "leader"}, "function_learning_acts_on must be one of"),
         ({"regression_target_state": "cell"}, "regression_target_state must be one of"),
+        (
+            {"regression_target_state": "classic_state", "function_learning_update": "td3"},
+            "regression_target_state='classic_state' needs function_learning_update='classic'",
+        ),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
     ],

@@ -304,6 +304,11 @@ class EADRL(DRL):
             raise ValueError(
                 f"regression_target_state must be one of {_REGRESSION_TARGET_STATES}, got {regression_target_state!r}"
             )
+        if regression_target_state == "classic_state" and function_learning_update != "classic":
+            raise ValueError(
+                "regression_target_state='classic_state' needs function_learning_update='classic' (the 'td3' update "
+                f"has no regression), got {function_learning_update!r}"
+            )
         if function_learning_acts_on not in _FUNCTION_LEARNING_INPUTS:
             raise ValueError(
                 f"function_learning_acts_on must be one of {_FUNCTION_LEARNING_INPUTS}, got {function_learning_acts_on!r}"
