@@ -340,6 +340,7 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ),
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
+        ({"critic_arbitration": "yes"}, "critic_arbitration must be True or False"),
     ],
 )
 def test_bad_arguments_give_clear_errors(kwargs: dict[str, Any], message: str) -> None:
@@ -506,3 +507,36 @@ def test_final_regression_weight_keeps_the_regression_after_the_release() -> Non
     for step, loss in release:  # the blend as without the weight until it reaches 1 - w
         assert loss >= -min((step - switch) / release_steps, 1.0 - weight) - 1e-6, (step, loss)
     assert after and min(after) >= -(1.0 - weight) - 1e-6
+
+
+@pytest.mark.parametrize("arbitration", [False, True])
+def test_critic_arbitration_acts_with_the_critics_pick_among_the_actor_and_the_classic_actions(arbitration: bool) -> None:
+    model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=100, critic_arbitration=arbitration)
+    model.learn(300)
+    assert model.stage == 2 and model.classifier is not None
+    obs = np.random.default_rng(1).uniform(-1, 1, size=(64, 3)).astype(np.float32)
+    actor = model.policy.unscale_action(model.actor(th.as_tensor(obs)).detach().numpy())
+    candidates = np.concatenate([actor[:, None, :], np.broadcast_to(GRID[:, None], (64, 5, 1))], axis=1)  # (64, 6, 1)
+    scaled = th.as_tensor(model.policy.scale_action(candidates.reshape(-1, 1)), dtype=th.float32)
+    with th.no_grad():
+        q = th.cat(model.critic(th.as_tensor(obs).repeat_interleave(6, dim=0), scaled), dim=1).min(dim=1)[0]
+    best = candidates[np.arange(64), q.view(64, 6).argmax(dim=1).numpy()]
+    predicted, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(predicted, best if arbitration else actor, rtol=1e-6, atol=1e-6)
+    picks_classic = np.isin(best, GRID).ravel()
+    assert 0 < picks_classic.sum() < 64  # the critic picks the actor in some states and a manoeuvre in others
+    single, _ = model.predict(obs[0], deterministic=True)
+    np.testing.assert_allclose(single, predicted[0], rtol=1e-6, atol=1e-6)
+
+
+def test_critic_arbitration_picks_the_actions_that_stage_two_executes() -> None:
+    recorder = ActionRecorder(PartitionedEnv())
+    model = tiny_eadrl(recorder, max_function_learning_steps=100, critic_arbitration=True, exploration_noise_std=0.0)
+    model.learn(300)
+    model.gradient_steps = 0  # frozen networks: the executed actions can be compared with predict afterwards
+    start = len(recorder.records)
+    model.learn(40, reset_num_timesteps=False)
+    obs = np.array([o for o, _ in recorder.records[start:]], dtype=np.float32)
+    executed = np.array([a for _, a in recorder.records[start:]])
+    np.testing.assert_allclose(executed, model.predict(obs, deterministic=True)[0], rtol=1e-6, atol=1e-6)
+    assert np.isin(executed, GRID).any()  # some are the critic's manoeuvres

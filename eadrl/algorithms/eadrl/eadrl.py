@@ -171,7 +171,11 @@ class EADRL(DRL):
 
     **Optimisation learning stage (stage 2).** Plain TD3 on the same networks and the same pool: raw observations,
     Gaussian action noise (``action_noise``, default N(0, ``exploration_noise_std``)); ``classic_mix_fraction`` of
-    each batch are still classic views.
+    each batch are still classic views. With ``critic_arbitration`` (our choice, off by default) the policy that acts
+    and ``predict`` is the critics' pick among the actor's action and the classic actions (the higher of their twin
+    critics' minimum Q at the observation; the actor's on a tie), so that a classic manoeuvre stays in use wherever
+    the critic values it above the actor's action, as the Q-filter of Nair et al. (2018) keeps a demonstration; the
+    exploration noise is added to the pick.
 
     **Defaults** (our choices). ``state_radius`` 0.1, ``function_learning_noise_std`` 0.1 and
     ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
@@ -232,6 +236,8 @@ class EADRL(DRL):
     :param function_learning_acts_on: what the actor acts on in stage 1 (and ``predict`` then), ``"classic_state"``
         (the observation's classic state, the paper's) or ``"observation"`` (the observation, so that the switch
         changes the deployed policy only by no longer snapping its action)
+    :param critic_arbitration: in stage 2, act (and ``predict``) with whichever of the actor's action and the
+        classic actions the twin critics' minimum values most at the observation, instead of the actor's action
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -280,6 +286,7 @@ class EADRL(DRL):
         function_learning_update: FunctionLearningUpdate = "classic",
         function_learning_acts_on: FunctionLearningInput = "classic_state",
         regression_target_state: RegressionTargetState = "observation",
+        critic_arbitration: bool = False,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -309,6 +316,8 @@ class EADRL(DRL):
                 "regression_target_state='classic_state' needs function_learning_update='classic' (the 'td3' update "
                 f"has no regression), got {function_learning_update!r}"
             )
+        if not isinstance(critic_arbitration, bool):
+            raise ValueError(f"critic_arbitration must be True or False, got {critic_arbitration!r}")
         if function_learning_acts_on not in _FUNCTION_LEARNING_INPUTS:
             raise ValueError(
                 f"function_learning_acts_on must be one of {_FUNCTION_LEARNING_INPUTS}, got {function_learning_acts_on!r}"
@@ -390,6 +399,7 @@ class EADRL(DRL):
         self.function_learning_update: FunctionLearningUpdate = function_learning_update
         self.function_learning_acts_on: FunctionLearningInput = function_learning_acts_on
         self.regression_target_state: RegressionTargetState = regression_target_state
+        self.critic_arbitration = critic_arbitration
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
@@ -658,7 +668,10 @@ class EADRL(DRL):
         Stage 1 does not change the classifier (an observation in no known sub-space is its own classic state).
         """
         if self.stage == 2 or self.classifier is None:
-            return super().predict(observation, state, episode_start, deterministic)
+            actions, state = super().predict(observation, state, episode_start, deterministic)
+            if self.critic_arbitration and self.classifier is not None and not isinstance(observation, dict):
+                actions = self._critics_pick(np.asarray(observation), actions)
+            return actions, state
         if isinstance(observation, dict):
             raise ValueError("EADRL predicts from flat Box observations, got a dict")
         obs = np.asarray(observation)
@@ -670,6 +683,26 @@ class EADRL(DRL):
         snapped = self.classifier.classic_actions(self.classifier.classify_actions(self.policy.scale_action(actions)))
         unscaled = self.policy.unscale_action(snapped)
         return (unscaled if obs.ndim > 1 else unscaled[0]), state
+
+    def _critics_pick(self, observation: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Per observation, the one of the actor's action (``actions``, env units) and the classic actions with the
+        highest twin-critic minimum Q (``critic_arbitration``), in env units and ``actions``' shape."""
+        assert self.classifier is not None
+        points = self.classifier.actions.points  # (M, A), scaled
+        n_candidates, action_dim = len(points) + 1, points.shape[1]
+        scaled = self.policy.scale_action(actions.reshape(-1, action_dim))
+        n = len(scaled)
+        candidates = np.concatenate([scaled[:, None, :], np.broadcast_to(points, (n, *points.shape))], axis=1)
+        obs_tensor, _ = self.policy.obs_to_tensor(observation)
+        assert isinstance(obs_tensor, th.Tensor)  # flat Box observations (predict refuses dicts)
+        with th.no_grad():
+            values = self.critic(
+                obs_tensor.repeat_interleave(n_candidates, dim=0),
+                th.as_tensor(candidates.reshape(-1, action_dim), dtype=th.float32, device=self.device),
+            )
+            best = th.cat(values, dim=1).min(dim=1)[0].view(n, n_candidates).argmax(dim=1).cpu().numpy()
+        picked = self.policy.unscale_action(candidates[np.arange(n), best])
+        return picked.reshape(actions.shape)
 
     # ------------------------------------------------------------------ training, switch and logging
 
