@@ -1,0 +1,60 @@
+"""``scripts/arbitration_policies.py``: a stage-2 EADRL model evaluated with the critics' pick and with its actor."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eadrl.algorithms import EADRL
+from tests.algorithms.envs import ActionRecorder, PartitionedEnv
+from tests.script_loading import SCRIPTS, load_script
+
+EPISODE_STEPS = 20
+
+
+def _model(switch_at: int) -> EADRL:
+    model = EADRL(
+        "MlpPolicy", PartitionedEnv(), policy_kwargs={"net_arch": [16, 16]}, learning_starts=20, batch_size=16,
+        buffer_size=2_000, device="cpu", seed=0, min_function_learning_steps=0, max_function_learning_steps=switch_at,
+        critic_arbitration=True,
+    )  # fmt: skip
+    model.learn(300)
+    return model
+
+
+def test_the_two_policies_act_with_the_critics_pick_and_with_the_actor() -> None:
+    module = load_script("arbitration_policies")
+    model = _model(switch_at=100)
+    recorder = ActionRecorder(PartitionedEnv(EPISODE_STEPS))
+    results = module.evaluate_arbitration(model, recorder, [5, 6])
+    assert list(results) == ["critics' pick", "actor"] and all(len(rows) == 2 for rows, _ in results.values())
+    assert model.critic_arbitration  # restored
+    obs = np.array([o for o, _ in recorder.records], dtype=np.float32).reshape(2, 2 * EPISODE_STEPS, 3)
+    actions = np.array([a for _, a in recorder.records]).reshape(2, 2 * EPISODE_STEPS, 1)  # policy, step, action
+    picked, _ = model.predict(obs[0], deterministic=True)
+    np.testing.assert_allclose(actions[0], picked, rtol=1e-6, atol=1e-6)
+    actor, _ = model.policy.predict(obs[1], deterministic=True)
+    np.testing.assert_allclose(actions[1], actor, rtol=1e-6, atol=1e-6)
+    own_actor, _ = model.policy.predict(obs[0], deterministic=True)
+    share = results["critics' pick"][1]
+    assert share == pytest.approx(np.mean(~np.isclose(picked, own_actor).all(axis=1)))
+    assert 0.0 < share < 1.0
+
+
+def test_a_stage_one_model_is_refused() -> None:
+    module = load_script("arbitration_policies")
+    with pytest.raises(ValueError, match="the model is in stage 1"):
+        module.evaluate_arbitration(_model(switch_at=10_000), PartitionedEnv(), [0])
+
+
+def test_fewer_than_one_episode_is_refused(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, str(SCRIPTS / "arbitration_policies.py"), str(tmp_path / "model.zip"), "--env", "Pendulum-v1",
+         "--episodes", "0"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 2 and "--episodes must be at least 1, got 0" in done.stderr
