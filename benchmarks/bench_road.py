@@ -6,9 +6,9 @@
   studies' task): env SUMO steps per second (decisions per second times the SUMO steps per decision), everything
   of ``env.step`` included (bicycle model, ``moveToXY``, the SUMO step, sensing, reward, trace row). Episodes that
   end (a crash into a slower leader, the timeout) are reset; resets are timed apart.
-* Bare ``simulationStep`` with the same traffic: the warm state and seed of the env's episode reloaded
-  (``RoadTask.episode_sumo_args``), no ego, no other call. The ratio env / bare is the share of SUMO's own speed the
-  env keeps (target 0.6).
+* Bare ``simulationStep`` with the same traffic: the warm state and seed of each of the round's episodes reloaded
+  (``RoadTask.episode_sumo_args``) and stepped as many SUMO steps as the env took in it, no ego, no other call.
+  The ratio env / bare is the share of SUMO's own speed the env keeps (target 0.6).
 * Reset: ``env.reset(seed=...)`` with the warm states already cached (target under 30 ms).
 * highway-env's ``highway-v0`` with ``ContinuousAction`` at 10 Hz simulation and policy frequency (one simulated
   frame per env step, like the road env), three lanes, 50 vehicles, random actions.
@@ -42,34 +42,38 @@ from eadrl.evaluation.compare import load_env_config
 
 def road_round(env: RoadEnv, steps: int, seed: int, clock: Callable[[], float]) -> tuple[float, float, float]:
     """Env SUMO steps/s of one round of ``steps`` decisions, then bare SUMO steps/s with the same traffic as many
-    steps, and the mean vehicle count."""
+    steps (each episode of the round replayed from its own start), and the mean vehicle count."""
     task = env.task
     env.reset(seed=seed)
-    episode_args = task.episode_sumo_args
+    episodes = [(task.episode_sumo_args, 0)]  # (start state and seed, SUMO steps) of every episode of the round
     action = np.zeros(env.action_space.shape, dtype=np.float32)  # the meta mode's () is its action 0, keep
-    elapsed, done, sumo_steps, counts = 0.0, 0, 0, []
+    elapsed, done, counts = 0.0, 0, []
     while done < steps:
         before = task.metrics["sumo_steps"]
         start = clock()
         _, _, terminated, truncated, _ = env.step(action)
         elapsed += clock() - start
         done += 1
-        sumo_steps += task.metrics["sumo_steps"] - before
+        episodes[-1] = (episodes[-1][0], episodes[-1][1] + task.metrics["sumo_steps"] - before)
         if done % 100 == 0:
             counts.append(task.api.vehicle.getIDCount())
-        if terminated or truncated:
+        if (terminated or truncated) and done < steps:
             env.reset(seed=seed + done)
+            episodes.append((task.episode_sumo_args, 0))
+    sumo_steps = sum(n for _, n in episodes)
     env_rate = sumo_steps / elapsed
-    # The same warm traffic without the ego: load the state and seed the env's episode started from, step SUMO alone.
-    task.session.load(episode_args)
-    api = task.session.api
-    start = clock()
-    for k in range(sumo_steps):
-        api.simulationStep()
-        if k % 100 == 0:
-            counts.append(api.vehicle.getIDCount())
-    bare_rate = sumo_steps / (clock() - start)
-    return env_rate, bare_rate, float(np.mean(counts))
+    # The same warm traffic without the ego: load the state and seed each episode started from, step SUMO alone.
+    bare_elapsed = 0.0
+    for episode_args, n in episodes:
+        task.session.load(episode_args)
+        api = task.session.api
+        start = clock()
+        for k in range(n):
+            api.simulationStep()
+            if k % 100 == 0:
+                counts.append(api.vehicle.getIDCount())
+        bare_elapsed += clock() - start
+    return env_rate, sumo_steps / bare_elapsed, float(np.mean(counts))
 
 
 def reset_times_ms(env: RoadEnv, resets: int, seed: int) -> list[float]:
