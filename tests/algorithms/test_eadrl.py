@@ -529,10 +529,15 @@ def test_critic_arbitration_acts_with_the_critics_pick_among_the_actor_and_the_c
     np.testing.assert_allclose(single, predicted[0], rtol=1e-6, atol=1e-6)
 
 
-def test_critic_arbitration_picks_the_actions_that_stage_two_executes() -> None:
+def test_critic_arbitration_picks_the_actions_that_stage_two_executes(tmp_path: Path) -> None:
     recorder = ActionRecorder(PartitionedEnv())
     model = tiny_eadrl(recorder, max_function_learning_steps=100, critic_arbitration=True, exploration_noise_std=0.0)
     model.learn(300)
+    model.save(tmp_path / "model")
+    loaded = EADRL.load(tmp_path / "model", device="cpu")  # the option is saved with the model
+    obs = np.random.default_rng(2).uniform(-1, 1, size=(32, 3)).astype(np.float32)
+    assert loaded.critic_arbitration
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
     model.gradient_steps = 0  # frozen networks: the executed actions can be compared with predict afterwards
     start = len(recorder.records)
     model.learn(40, reset_num_timesteps=False)
