@@ -669,7 +669,7 @@ class EADRL(DRL):
         """
         if self.stage == 2 or self.classifier is None:
             actions, state = super().predict(observation, state, episode_start, deterministic)
-            if self.critic_arbitration and self.classifier is not None and not isinstance(observation, dict):
+            if self.critic_arbitration and self.classifier is not None:  # SB3's predict has refused dicts (Box space)
                 actions = self._critics_pick(np.asarray(observation), actions)
             return actions, state
         if isinstance(observation, dict):
@@ -694,7 +694,7 @@ class EADRL(DRL):
         n = len(scaled)
         candidates = np.concatenate([scaled[:, None, :], np.broadcast_to(points, (n, *points.shape))], axis=1)
         obs_tensor, _ = self.policy.obs_to_tensor(observation)
-        assert isinstance(obs_tensor, th.Tensor)  # flat Box observations (predict refuses dicts)
+        assert isinstance(obs_tensor, th.Tensor)  # a Box observation space (EADRL's classifier needs one)
         with th.no_grad():
             values = self.critic(
                 obs_tensor.repeat_interleave(n_candidates, dim=0),
