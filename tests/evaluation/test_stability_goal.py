@@ -4,15 +4,11 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from tests.script_loading import SCRIPTS, load_script
-
-SCRIPT = SCRIPTS / "stability_goal.py"
+from tests.script_loading import load_script, run_script
 
 
 def _run(env_dir: Path, label: str, seed: int, returns: list[float], collisions: list[float] | None = None) -> None:
@@ -55,6 +51,5 @@ def test_bad_segments_and_windows_are_refused_with_what_was_expected(
     tmp_path: Path, option: str, bad: str, expected: str
 ) -> None:
     (tmp_path / "stability.json").write_text("{}")
-    done = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path / "stability.json"), option, bad],
-                          capture_output=True, text=True)  # fmt: skip
+    done = run_script("stability_goal", str(tmp_path / "stability.json"), option, bad)
     assert done.returncode == 2 and re.search(expected, done.stderr)

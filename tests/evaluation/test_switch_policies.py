@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,17 +9,15 @@ import pytest
 
 from eadrl.algorithms import EADRL
 from tests.algorithms.envs import ActionRecorder, PartitionedEnv
-from tests.script_loading import SCRIPTS, load_script
+from tests.algorithms.test_eadrl import tiny_eadrl
+from tests.script_loading import load_script, run_script
 
 GRID = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # PartitionedEnv's classic actions (5 bins)
 EPISODE_STEPS = 20
 
 
 def _model(switch_at: int) -> EADRL:
-    model = EADRL(
-        "MlpPolicy", PartitionedEnv(), policy_kwargs={"net_arch": [16, 16]}, learning_starts=20, batch_size=16,
-        buffer_size=2_000, device="cpu", seed=0, min_function_learning_steps=0, max_function_learning_steps=switch_at,
-    )  # fmt: skip
+    model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=switch_at)
     model.learn(300)
     return model
 
@@ -52,9 +48,5 @@ def test_a_model_that_has_not_switched_is_refused() -> None:
 
 
 def test_fewer_than_one_episode_is_refused(tmp_path: Path) -> None:
-    done = subprocess.run(
-        [sys.executable, str(SCRIPTS / "switch_policies.py"), str(tmp_path / "model.zip"), "--env", "Pendulum-v1",
-         "--episodes", "0"],
-        capture_output=True, text=True,
-    )  # fmt: skip
+    done = run_script("switch_policies", str(tmp_path / "model.zip"), "--env", "Pendulum-v1", "--episodes", "0")
     assert done.returncode == 2 and "--episodes must be at least 1, got 0" in done.stderr
