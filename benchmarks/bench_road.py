@@ -37,7 +37,18 @@ from machine import cpu_name, version
 
 import eadrl  # noqa: F401  (registers the ids)
 from eadrl.envs.road.envs import RoadEnv
-from eadrl.evaluation.compare import load_env_config
+from eadrl.evaluation.compare import load_env_config, world_of
+
+
+def open_road_env(env_id: str, config: str | None) -> RoadEnv:
+    """The road env ``env_id`` with the settings of the YAML file ``config`` (or its defaults), episodes long enough
+    for a round; SystemExit naming the argument for an env of another world."""
+    if world_of(env_id) != "road":
+        raise SystemExit(f"--env {env_id}: not a road env (an eadrl/Road* id)")
+    settings = load_env_config(config, env_id) if config else {}
+    env = gym.make(env_id, config={**settings, "duration_s": 1000.0}).unwrapped
+    assert isinstance(env, RoadEnv)
+    return env
 
 
 def road_round(env: RoadEnv, steps: int, seed: int, clock: Callable[[], float]) -> tuple[float, float, float]:
@@ -128,13 +139,13 @@ def main() -> None:
         "--clock", choices=("wall", "cpu"), default="wall", help="cpu: process CPU time (steadier on a shared machine)"
     )
     args = parser.parse_args()
+    for name in ("steps", "rounds", "resets"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be at least 1, got {getattr(args, name)}")
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
     clock = time.perf_counter if args.clock == "wall" else time.process_time
-    settings = load_env_config(args.config, args.env) if args.config else {}
-    env = gym.make(args.env, config={**settings, "duration_s": 1000.0}).unwrapped
-    if not isinstance(env, RoadEnv):
-        raise SystemExit(f"--env {args.env}: not a road env")
+    env = open_road_env(args.env, args.config)
     env_rates, bare_rates, counts, highway_rates, highway_counts = [], [], [], [], []
     try:
         resets = reset_times_ms(env, args.resets, args.seed)

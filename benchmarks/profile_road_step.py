@@ -28,15 +28,14 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import traci.constants as tc
+from bench_road import open_road_env
 from machine import cpu_name, version
 
 import eadrl  # noqa: F401  (registers the ids)
 from eadrl.envs.road.envs import RoadEnv
 from eadrl.envs.road.sensing import EGO_ID, SENSING_RANGE_M
-from eadrl.evaluation.compare import load_env_config
 
 #: (owner attribute path on the task, method, label) of the timed Python parts, callers before their parts
 PARTS: tuple[tuple[str, str, str], ...] = (
@@ -147,14 +146,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cpu", type=int, default=None, help="pin the process to this core")
     args = parser.parse_args()
-    if args.steps < 1 or args.rounds < 1:
-        raise SystemExit(f"--steps and --rounds must be at least 1, got {args.steps} and {args.rounds}")
+    for name in ("steps", "rounds"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be at least 1, got {getattr(args, name)}")
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
-    settings = load_env_config(args.config, args.env) if args.config else {}
-    env = gym.make(args.env, config={**settings, "duration_s": 1000.0}).unwrapped
-    if not isinstance(env, RoadEnv):
-        raise SystemExit(f"--env {args.env}: not a road env")
+    env = open_road_env(args.env, args.config)
     task = env.task
     totals: Counter[str] = Counter()
     rows: dict[str, list[float]] = {k: [] for k in ("bare", "ego", "ego+subs", "env", "env sumo")}
