@@ -4,7 +4,7 @@ save/load, continuation, VecEnvs."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -341,6 +341,9 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"max_function_learning_steps": 2.5}, "max_function_learning_steps must be an int"),
         ({"max_classic_states": 0}, "max_classic_states must be an int of at least 1"),
         ({"critic_arbitration": "yes"}, "critic_arbitration must be True or False"),
+        ({"deployment_gate_episodes": -1}, "deployment_gate_episodes must be an int of at least 0"),
+        ({"deployment_gate_episodes": 2.5}, "deployment_gate_episodes must be an int of at least 0"),
+        ({"deployment_gate_episodes": True}, "deployment_gate_episodes must be an int of at least 0"),
     ],
 )
 def test_bad_arguments_give_clear_errors(kwargs: dict[str, Any], message: str) -> None:
@@ -545,3 +548,79 @@ def test_critic_arbitration_picks_the_actions_that_stage_two_executes(tmp_path: 
     executed = np.array([a for _, a in recorder.records[start:]])
     np.testing.assert_allclose(executed, model.predict(obs, deterministic=True)[0], rtol=1e-6, atol=1e-6)
     assert np.isin(executed, GRID).any()  # some are the critic's manoeuvres
+
+
+class PredictAtStep(BaseCallback):
+    """Keeps ``model.predict(observations)`` at one env step, before the model's own end-of-step work (the switch)."""
+
+    def __init__(self, step: int, observations: np.ndarray) -> None:
+        super().__init__()
+        self.step, self.observations = step, observations
+        self.predicted: np.ndarray | None = None
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps == self.step:
+            self.predicted = self.model.predict(self.observations, deterministic=True)[0]
+        return True
+
+
+def _episode_ends(returns: list[float]) -> tuple[list[dict[str, Any]], np.ndarray]:
+    return [{"episode": {"r": r, "l": 20, "t": 0.0}} for r in returns], np.ones(len(returns), dtype=bool)
+
+
+def test_deployment_gate_deploys_stage_one_until_stage_two_does_as_well_in_training(tmp_path: Path) -> None:
+    obs = np.random.default_rng(3).uniform(-1, 1, size=(32, 3)).astype(np.float32)
+    at_switch = PredictAtStep(100, obs)
+    model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=100, deployment_gate_episodes=3)
+    model.learn(100, callback=at_switch)  # five 20-step episodes, the last ending at the switch step
+    assert model.stage == 2 and not model.gate_open and at_switch.predicted is not None
+    stage_one = at_switch.predicted
+    assert np.isin(stage_one, GRID).all()  # stage 1's policy: classic actions
+    stage_one_returns = [float(e["r"]) for e in model.ep_info_buffer]
+    assert model.gate_reference_return == pytest.approx(np.mean(stage_one_returns[-3:]))
+    model.learn(40, reset_num_timesteps=False)  # two more episodes end, the window needs three
+    assert not model.gate_open
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], stage_one)  # frozen, not the actor
+    actor = model.policy.unscale_action(model.actor(th.as_tensor(obs)).detach().numpy())
+    assert not np.allclose(actor, stage_one)
+    model.save(tmp_path / "model")
+    loaded = EADRL.load(tmp_path / "model", device="cpu")
+    assert not loaded.gate_open and list(loaded.gate_returns) == list(model.gate_returns)
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], stage_one)
+
+    reference = cast(float, model.gate_reference_return)
+    model._update_info_buffer(*_episode_ends([reference - 1.0] * 3))  # a full window below stage 1's mean
+    assert not model.gate_open
+    model._update_info_buffer(*_episode_ends([reference + 5.0] * 3))
+    assert model.gate_open
+    np.testing.assert_allclose(model.predict(obs, deterministic=True)[0], actor, rtol=1e-6, atol=1e-6)
+    model._update_info_buffer(*_episode_ends([reference - 20.0]))  # the window's mean falls below: closed again
+    assert not model.gate_open
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], stage_one)
+
+
+def test_deployment_gate_leaves_the_rollouts_to_stage_two() -> None:
+    recorder = ActionRecorder(PartitionedEnv())
+    model = tiny_eadrl(recorder, max_function_learning_steps=100, deployment_gate_episodes=3, exploration_noise_std=0.0)
+    model.learn(100)
+    model.gradient_steps = 0  # frozen networks: the executed actions can be compared with the actor afterwards
+    start = len(recorder.records)
+    model.learn(30, reset_num_timesteps=False)
+    assert not model.gate_open
+    obs = np.array([o for o, _ in recorder.records[start:]], dtype=np.float32)
+    executed = np.array([a for _, a in recorder.records[start:]])
+    actor = model.policy.unscale_action(model.actor(th.as_tensor(obs)).detach().numpy())
+    np.testing.assert_allclose(executed, actor, rtol=1e-6, atol=1e-6)
+    assert not np.isin(executed, GRID).all()
+
+
+def test_deployment_gate_is_open_from_the_switch_without_stage_one_episodes() -> None:
+    model = tiny_eadrl(PartitionedEnv(), max_function_learning_steps=10, deployment_gate_episodes=3)
+    model.learn(15)  # the switch at 10 steps, before the first 20-step episode ends
+    assert model.stage == 2 and model.gate_reference_return is None and model.gate_open
+
+
+def test_deployment_gate_needs_the_episode_returns() -> None:
+    model = tiny_eadrl(DummyVecEnv([PartitionedEnv]), deployment_gate_episodes=3)
+    with pytest.raises(ValueError, match="wrap the env in stable_baselines3's Monitor"):
+        model.learn(30)

@@ -34,6 +34,9 @@ def test_overridden_hooks_keep_their_signatures() -> None:
         "infos",
     ]
     assert params(OffPolicyAlgorithm._on_step) == ["self"]
+    assert params(BaseAlgorithm._update_info_buffer) == ["self", "infos", "dones"]  # EADRL's deployment gate
+    # EADRL's deployment gate leaves the rollouts ungated because SB3's rollouts act through predict
+    assert "self.predict(" in inspect.getsource(OffPolicyAlgorithm._sample_action)
     assert params(OffPolicyAlgorithm._setup_learn) == [
         "self",
         "total_timesteps",
@@ -65,6 +68,7 @@ def test_overridden_hooks_keep_their_signatures() -> None:
         for name in ("_sample_action", "_store_transition", "train", "learn", "load_replay_buffer"):
             assert params(getattr(cls, name)) == params(getattr(TD3, name)), (cls.__name__, name)
     assert params(EADRL.predict) == params(BaseAlgorithm.predict)
+    assert params(EADRL._update_info_buffer) == params(BaseAlgorithm._update_info_buffer)
     assert params(EADRL._setup_learn) == params(OffPolicyAlgorithm._setup_learn)
     assert params(EADRL.save) == params(BaseAlgorithm.save)
     assert params(EADRL.load) == params(DRL.load) == params(BaseAlgorithm.load)

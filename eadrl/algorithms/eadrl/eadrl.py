@@ -21,6 +21,7 @@ import math
 import pathlib
 import warnings
 import zipfile
+from collections import deque
 from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
@@ -177,6 +178,16 @@ class EADRL(DRL):
     the critic values it above the actor's action, as the Q-filter of Nair et al. (2018) keeps a demonstration; the
     exploration noise is added to the pick.
 
+    **Deployment gate** (our choice, off by default). With ``deployment_gate_episodes`` = K > 0, ``predict`` keeps
+    deploying stage 1's policy after the switch (a frozen copy of the network that acted in stage 1, on the classic
+    states, its actions snapped) until stage 2's policy has done as well in training: the gate is open while the
+    mean return of the last K training episodes that ended after the switch is at least that of the last K that
+    ended before it (with fewer than K ended since the switch, it is closed; with none ended before it, open from
+    the switch on). It is checked at every episode end, so it can close again. The rollouts always act with stage
+    2's policy, so that its training episodes measure it; only ``predict`` (evaluation, deployment) is gated. This
+    is safe policy improvement's rule -- deploy a new policy only once it is not worse than the one it replaces --
+    judged on training returns (the env's ``Monitor`` statistics), never on evaluation episodes.
+
     **Defaults** (our choices). ``state_radius`` 0.1, ``function_learning_noise_std`` 0.1 and
     ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
     pair, no raw stage-1 data; the sweep, ``benchmarks/sweep_eadrl_defaults.py``, went with it and is in the git
@@ -193,7 +204,8 @@ class EADRL(DRL):
     ``eadrl/pool_size`` (distinct pairs in the pool), ``eadrl/pool_growth`` (since the previous dump),
     ``eadrl/compression_ratio`` (rows per pair), ``eadrl/window_pool_growth`` and
     ``eadrl/window_critic_loss_change`` (the switch criteria), ``eadrl/switch_step``, ``eadrl/switch_reason``,
-    ``eadrl/classic_share`` and losses per stage as ``function_learning/{critic,actor}_loss`` and
+    ``eadrl/classic_share``, with the deployment gate ``eadrl/gate_open``, ``eadrl/gate_window_return`` and
+    ``eadrl/gate_reference_return``, and losses per stage as ``function_learning/{critic,actor}_loss`` and
     ``optimisation_learning/...``.
 
     Continue training with ``learn(..., reset_num_timesteps=False)`` (with ``True`` the step count and the switch
@@ -238,6 +250,8 @@ class EADRL(DRL):
         changes the deployed policy only by no longer snapping its action)
     :param critic_arbitration: in stage 2, act (and ``predict``) with whichever of the actor's action and the
         classic actions the twin critics' minimum values most at the observation, instead of the actor's action
+    :param deployment_gate_episodes: training episodes K over which the deployment gate compares stage 2's returns
+        with stage 1's (0: no gate, ``predict`` deploys stage 2's policy from the switch on)
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -287,6 +301,7 @@ class EADRL(DRL):
         function_learning_acts_on: FunctionLearningInput = "classic_state",
         regression_target_state: RegressionTargetState = "observation",
         critic_arbitration: bool = False,
+        deployment_gate_episodes: int = 0,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -329,6 +344,7 @@ class EADRL(DRL):
             ("handoff_steps", handoff_steps),
             ("actor_release_steps", actor_release_steps),
             ("max_classic_states", max_classic_states),
+            ("deployment_gate_episodes", deployment_gate_episodes),
         ]:
             if value is None and name in ("max_function_learning_steps", "actor_release_steps"):
                 continue
@@ -400,6 +416,16 @@ class EADRL(DRL):
         self.function_learning_acts_on: FunctionLearningInput = function_learning_acts_on
         self.regression_target_state: RegressionTargetState = regression_target_state
         self.critic_arbitration = critic_arbitration
+        self.deployment_gate_episodes = int(deployment_gate_episodes)
+        #: mean return of the last ``deployment_gate_episodes`` training episodes of stage 1 (None: the gate is off,
+        #: or no episode ended before the switch)
+        self.gate_reference_return: float | None = None
+        #: whether ``predict`` deploys stage 2's policy (the deployment gate open, or no gate)
+        self.gate_open = self.deployment_gate_episodes == 0
+        #: returns of the last training episodes of the current stage (the deployment gate's window)
+        self.gate_returns: deque[float] = deque(maxlen=self.deployment_gate_episodes)
+        self._episode_info_seen = False
+        self._acting_in_rollout = False
         self.classifier = None
         #: env step at which the optimisation stage began (None: still in the function learning stage)
         self.switch_step: int | None = None
@@ -427,6 +453,9 @@ class EADRL(DRL):
         if self.release_explorer:
             self._check_project_policy("release_explorer")
             self.policy.add_explorer_actor()  # replaced by a copy of the actor at the switch
+        if self.deployment_gate_episodes > 0:
+            self._check_project_policy("deployment_gate_episodes")
+            self.policy.add_stage_one_actor()  # replaced at the switch; a loaded model's comes with its parameters
         if self.classifier is None:  # a loaded model keeps its classifier
             self.classifier = self._build_classifier()
         if self.switch_step is None and self.max_function_learning_steps == 0:
@@ -607,18 +636,22 @@ class EADRL(DRL):
             self._state_ids = self.classifier.observe_states(self._classifier_obs())
             self._state_ids_of = self._last_obs  # type: ignore[assignment]
         progress = self._handoff_progress()
-        if progress >= 1.0 and self._explorer_acts() and self.num_timesteps >= learning_starts:
-            action, buffer_action = self._explorer_action(action_noise)
-        elif progress >= 1.0:
-            action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        else:
-            buffer_action = self._classic_behaviour(learning_starts, n_envs)
-            if progress > 0.0:  # the hand-off: TD3's action with probability ``progress``
-                td3 = np.random.random(n_envs) < progress
-                if td3.any():
-                    _, td3_action = super()._sample_action(learning_starts, action_noise, n_envs)
-                    buffer_action[td3] = td3_action[td3]
-            action = self.policy.unscale_action(buffer_action)
+        self._acting_in_rollout = True  # SB3's _sample_action acts through predict: not the deployment gate's
+        try:
+            if progress >= 1.0 and self._explorer_acts() and self.num_timesteps >= learning_starts:
+                action, buffer_action = self._explorer_action(action_noise)
+            elif progress >= 1.0:
+                action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+            else:
+                buffer_action = self._classic_behaviour(learning_starts, n_envs)
+                if progress > 0.0:  # the hand-off: TD3's action with probability ``progress``
+                    td3 = np.random.random(n_envs) < progress
+                    if td3.any():
+                        _, td3_action = super()._sample_action(learning_starts, action_noise, n_envs)
+                        buffer_action[td3] = td3_action[td3]
+                action = self.policy.unscale_action(buffer_action)
+        finally:
+            self._acting_in_rollout = False
         self._action_ids = self.classifier.observe_actions(buffer_action)
         return action, buffer_action
 
@@ -663,11 +696,13 @@ class EADRL(DRL):
         deterministic: bool = False,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """TD3's ``predict`` in stage 2; in stage 1 the classic action nearest to the actor's on the stage-1 inputs
-        (the observation's classic state, or the observation: ``function_learning_acts_on``).
+        (the observation's classic state, or the observation: ``function_learning_acts_on``); in stage 2 with the
+        deployment gate closed, stage 1's, from the frozen copy of its network.
 
         Stage 1 does not change the classifier (an observation in no known sub-space is its own classic state).
         """
-        if self.stage == 2 or self.classifier is None:
+        gated = self.stage == 2 and not self.gate_open and not self._acting_in_rollout
+        if (self.stage == 2 and not gated) or self.classifier is None:
             actions, state = super().predict(observation, state, episode_start, deterministic)
             if self.critic_arbitration and self.classifier is not None:  # SB3's predict has refused dicts (Box space)
                 actions = self._critics_pick(np.asarray(observation), actions)
@@ -679,7 +714,14 @@ class EADRL(DRL):
         if self.function_learning_acts_on == "classic_state":
             raw = self._normalise(inputs, inverse=True)
             inputs = self._normalise(self.classifier.classic_states(self.classifier.classify_states(raw), raw))
-        actions, _ = self.policy.predict(inputs, deterministic=deterministic)
+        if gated:
+            frozen = self.policy.stage_one_actor
+            assert frozen is not None  # added with the gate
+            obs_tensor, _ = self.policy.obs_to_tensor(inputs)
+            with th.no_grad():  # as policy.predict does with its own actor
+                actions = self.policy.unscale_action(frozen(obs_tensor).cpu().numpy().reshape(len(inputs), -1))
+        else:
+            actions, _ = self.policy.predict(inputs, deterministic=deterministic)
         snapped = self.classifier.classic_actions(self.classifier.classify_actions(self.policy.scale_action(actions)))
         unscaled = self.policy.unscale_action(snapped)
         return (unscaled if obs.ndim > 1 else unscaled[0]), state
@@ -808,6 +850,23 @@ class EADRL(DRL):
             self.logger.record("train/explorer_loss", np.mean(explorer_losses))
         self.logger.record("train/critic_loss", np.mean(critic_losses))
 
+    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
+        """SB3's episode statistics, and the deployment gate's window of training returns."""
+        super()._update_info_buffer(infos, dones)
+        if self.deployment_gate_episodes == 0:
+            return
+        returns = [float(info["episode"]["r"]) for info in infos if "episode" in info]
+        self._episode_info_seen = self._episode_info_seen or bool(returns)
+        if not self._episode_info_seen and dones is not None and np.any(dones):
+            raise ValueError(
+                "deployment_gate_episodes needs each training episode's return in info['episode']: wrap the env in "
+                "stable_baselines3's Monitor (SB3 does so for a gymnasium env, not for a VecEnv)"
+            )
+        self.gate_returns.extend(returns)
+        if returns and self.stage == 2 and self.gate_reference_return is not None:
+            full = len(self.gate_returns) == self.deployment_gate_episodes
+            self.gate_open = full and float(np.mean(self.gate_returns)) >= self.gate_reference_return
+
     def _reset_switch_window(self) -> None:
         self._window_start_step = getattr(self, "num_timesteps", 0)
         self._window_start_pool_size = 0
@@ -852,6 +911,11 @@ class EADRL(DRL):
         self.switch_reason = reason
         if self.release_explorer:
             self.policy.add_explorer_actor()  # the explorer starts from the actor at the switch
+        if self.deployment_gate_episodes > 0:
+            self.policy.add_stage_one_actor()
+            self.gate_reference_return = float(np.mean(self.gate_returns)) if self.gate_returns else None
+            self.gate_returns.clear()
+            self.gate_open = self.gate_reference_return is None
         if getattr(self, "_logger", None) is not None:  # not yet configured when switching in _setup_model
             self.logger.record("eadrl/switch_step", self.switch_step)
             self.logger.record("eadrl/switch_reason", reason)
@@ -875,5 +939,11 @@ class EADRL(DRL):
             self.logger.record("eadrl/window_critic_loss_change", self.window_critic_loss_change)
         else:
             self.logger.record("eadrl/switch_step", self.switch_step)
+            if self.deployment_gate_episodes > 0:
+                self.logger.record("eadrl/gate_open", int(self.gate_open))
+                if self.gate_returns:
+                    self.logger.record("eadrl/gate_window_return", float(np.mean(self.gate_returns)))
+                if self.gate_reference_return is not None:
+                    self.logger.record("eadrl/gate_reference_return", self.gate_reference_return)
         self._pool_size_at_dump = size
         super().dump_logs()
