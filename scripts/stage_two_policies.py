@@ -1,20 +1,29 @@
-"""What EADRL's ``critic_arbitration`` changes in a trained stage-2 model: the same weights evaluated two ways.
+"""What an EADRL option of stage 2 changes in a trained model: the same weights evaluated two ways.
+
+``--compare pick`` (``critic_arbitration``):
 
 * ``critics' pick``: the policy the model acts with when ``critic_arbitration`` is on (the one of the actor's action
   and the classic actions with the highest twin-critic minimum Q), with the share of the steps at which the pick is
   a classic action and not the actor's;
 * ``actor``: the actor's (or the deployed actor's) action alone, as without the option.
 
+``--compare gate`` (``deployment_gate_episodes``):
+
+* ``stage 1's policy``: what ``predict`` deploys while the gate is closed (the frozen copy of stage 1's network on
+  the classic states, snapped);
+* ``stage 2's policy``: what it deploys while the gate is open.
+
 Both run the same validation episodes (seeds from :data:`~eadrl.evaluation.suites.VALIDATION_SEED_BASE`, never a
 suite's), deterministic:
 
-    python scripts/arbitration_policies.py runs/study/eadrl-RoadAdverse-v0/EADRL-arbitrated/seed_{0,1,2,3,4}/model.zip \\
-        --env eadrl/RoadAdverse-v0 --config hyperparams/env_configs/road_follow.yaml --episodes 20
+    python scripts/stage_two_policies.py runs/study/eadrl-RoadAdverse-v0/EADRL-arbitrated/seed_{0,1,2,3,4}/model.zip \\
+        --env eadrl/RoadAdverse-v0 --config hyperparams/env_configs/road_follow.yaml --episodes 20 --compare pick
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
@@ -61,12 +70,32 @@ def evaluate_arbitration(model: EADRL, env: Any, seeds: list[int]) -> dict[str, 
     return {"critics' pick": (picks, counted.classic_picks / max(counted.steps, 1)), "actor": (actor, 0.0)}
 
 
+def evaluate_gate(model: EADRL, env: Any, seeds: list[int]) -> dict[str, tuple[list[dict[str, Any]], float]]:
+    """Episode rows of stage 1's and stage 2's policies (module docstring) on ``seeds`` (no share: NaN)."""
+    if model.stage != 2 or model.deployment_gate_episodes == 0:
+        raise ValueError("the model has no deployment gate in stage 2 (deployment_gate_episodes=0, or stage 1)")
+    gate_open = model.gate_open
+    try:
+        model.gate_open = False
+        stage_one = evaluate_episodes(model, env, seeds)
+        model.gate_open = True
+        stage_two = evaluate_episodes(model, env, seeds)
+    finally:
+        model.gate_open = gate_open
+    return {"stage 1's policy": (stage_one, math.nan), "stage 2's policy": (stage_two, math.nan)}
+
+
+#: ``--compare`` -> the evaluation
+COMPARISONS = {"pick": evaluate_arbitration, "gate": evaluate_gate}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", type=Path, nargs="+", help="EADRL model zips in stage 2")
     parser.add_argument("--env", required=True, help="env id, e.g. eadrl/RoadAdverse-v0")
     parser.add_argument("--config", help="env config YAML (as for eadrl compare)")
     parser.add_argument("--episodes", type=int, default=20, help="validation episodes")
+    parser.add_argument("--compare", choices=sorted(COMPARISONS), required=True, help="the option whose policies to compare")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
@@ -74,16 +103,19 @@ def main(argv: list[str] | None = None) -> None:
     env = make_evaluation_env(args.env, config=config)
     seeds = [VALIDATION_SEED_BASE + k for k in range(args.episodes)]
     print(f"{len(seeds)} episodes from seed {seeds[0]}, deterministic")
-    print("| model | policy | mean return [95 % bootstrap over episodes] | share with a collision | classic picks |")
+    last = "classic picks" if args.compare == "pick" else "deployed at the end"
+    print(f"| model | policy | mean return [95 % bootstrap over episodes] | share with a collision | {last} |")
     print("|---|---|---|---|---|")
     try:
         for path in args.models:
             model = EADRL.load(path, device="cpu")
-            for name, (rows, share) in evaluate_arbitration(model, env, seeds).items():
+            deployed = "stage 2's policy" if model.gate_open else "stage 1's policy"
+            for name, (rows, share) in COMPARISONS[args.compare](model, env, seeds).items():
                 returns = np.array([row["return"] for row in rows])
                 collisions = np.mean([row["collision"] for row in rows])
                 _, low, high = bootstrap_interval(returns, np.mean)
-                print(f"| {path} | {name} | {returns.mean():.1f} [{low:.1f}, {high:.1f}] | {collisions:.2f} | {share:.3f} |")
+                note = f"{share:.3f}" if args.compare == "pick" else ("yes" if name == deployed else "no")
+                print(f"| {path} | {name} | {returns.mean():.1f} [{low:.1f}, {high:.1f}] | {collisions:.2f} | {note} |")
     finally:
         env.close()
 
