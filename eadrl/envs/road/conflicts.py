@@ -102,6 +102,11 @@ class CarState(NamedTuple):
     width_m: float
 
 
+#: a car's state as a plain tuple in :class:`CarState`'s field order (a CarState is one): what the sensor builds for
+#: every car at every SUMO step, several times faster than a NamedTuple
+CarFields = tuple[float, float, float, float, float, float]
+
+
 class Encounter(NamedTuple):
     """The ego's encounter with one car at one instant.
 
@@ -131,6 +136,9 @@ class KindState(NamedTuple):
 
 
 NO_KIND = KindState()
+#: builds a NamedTuple from the tuple of its fields without the NamedTuple's Python-level ``__new__`` (per car and
+#: step in :meth:`ConflictTracker.update`: about half the time)
+_new = tuple.__new__
 
 
 class ConflictSnapshot(NamedTuple):
@@ -241,16 +249,20 @@ def _sweep(
     return (t_in if t_in <= t_out else _INF), gap
 
 
+#: (cosine of the same-direction cut, cosine of the oncoming cut) by the car's previous kind (None: the plain cuts);
+#: a car keeps its kind until the heading difference passes the cut by :data:`HYSTERESIS_DEG`
+_CUTS: dict[str | None, tuple[float, float]] = {
+    None: (_COS_SAME, _COS_ONC),
+    LEAD: (_COS_SAME_STAY, _COS_ONC),
+    FOLLOW: (_COS_SAME_STAY, _COS_ONC),
+    CROSSING: (_COS_SAME_ENTER, _COS_ONC_ENTER),
+    ONCOMING: (_COS_SAME, _COS_ONC_STAY),
+}
+
+
 def _kind(cos_dh: float, ahead: bool, previous: str | None) -> str:
     """Encounter kind from the cosine of the heading difference, with hysteresis around the previous kind."""
-    if previous == CROSSING:
-        same, onc = _COS_SAME_ENTER, _COS_ONC_ENTER
-    elif previous == ONCOMING:
-        same, onc = _COS_SAME, _COS_ONC_STAY
-    elif previous is None:
-        same, onc = _COS_SAME, _COS_ONC
-    else:  # lead or follow
-        same, onc = _COS_SAME_STAY, _COS_ONC
+    same, onc = _CUTS[previous]
     if cos_dh > same:
         return LEAD if ahead else FOLLOW
     return ONCOMING if cos_dh < onc else CROSSING
@@ -343,10 +355,12 @@ class ConflictTracker:
         self.min_gap_m: dict[str, float] = dict.fromkeys(KINDS, _INF)
         self.min_pet_s = _INF
 
-    def update(self, time_s: float, ego: CarState, others: Mapping[str, CarState]) -> ConflictSnapshot:
+    def update(self, time_s: float, ego: CarFields, others: Mapping[str, CarFields]) -> ConflictSnapshot:
         """Encounters with every car in ``others`` at ``time_s`` [s]; updates the episode minima.
 
-        :param others: the cars to check (e.g. those within ~50 m), by vehicle id; the ego must not be among them
+        :param ego: the ego's :class:`CarState` (or its fields as a plain tuple)
+        :param others: the cars to check (e.g. those within ~50 m), by vehicle id, as :class:`CarState` or plain tuples
+            of its fields; the ego must not be among them
         """
         ex, ey, eh, ev, el, ew = ego
         ca, sa = math.cos(eh), math.sin(eh)
@@ -360,10 +374,9 @@ class ConflictTracker:
             dx, dy = ox - ex, oy - ey
             bl, bw = 0.5 * ol, 0.5 * ow
             ttc, gap = _sweep(dx, dy, ov * cb - evx, ov * sb - evy, ca, sa, cb, sb, al, aw, bl, bw, horizon)
-            cos_dh = ca * cb + sa * sb
             before = previous.get(vid)
-            kind = _kind(cos_dh, dx * ca + dy * sa >= 0.0, None if before is None else before[0])
-            encounters[vid] = Encounter(kind, ttc, gap)
+            kind = _kind(ca * cb + sa * sb, dx * ca + dy * sa >= 0.0, None if before is None else before[0])
+            encounters[vid] = _new(Encounter, (kind, ttc, gap))
             w = worst.get(kind)
             if w is None:
                 w = worst[kind] = [_INF, "", _INF, ""]
@@ -389,15 +402,15 @@ class ConflictTracker:
             if w is None or not w[3]:
                 out[k] = NO_KIND
                 continue
-            ttc, vehicle, gap, nearest = w
-            out[k] = KindState(ttc, vehicle, gap, nearest)
+            out[k] = _new(KindState, w)
+            ttc, _, gap, _ = w
             if ttc < self.min_ttc_s[k]:
                 self.min_ttc_s[k] = ttc
             if gap < self.min_gap_m[k]:
                 self.min_gap_m[k] = gap
         for pet in pets.values():
             self.min_pet_s = min(self.min_pet_s, pet)
-        return ConflictSnapshot(time_s, out, encounters, pets)
+        return _new(ConflictSnapshot, (time_s, out, encounters, pets))
 
     def _pet_step(
         self,

@@ -35,7 +35,7 @@ import traci.constants as tc
 from eadrl.envs.common.geometry import rectangles_overlap
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import RoadConfig
-from eadrl.envs.road.conflicts import CarState, ConflictSnapshot, ConflictTracker
+from eadrl.envs.road.conflicts import CarFields, ConflictSnapshot, ConflictTracker
 from eadrl.envs.road.crash import centre_from_front, classify_crash
 from eadrl.envs.road.route import LaneInfo, RouteGeometry
 
@@ -161,9 +161,9 @@ class Sensor:
         self._route_edge = ""
         self._route_lane = ""
         self._min_gaps: dict[str, float] = {}
-        self._ego = CarState(0.0, 0.0, 0.0, 0.0, self.params.length_m, self.params.width_m)
+        self._ego: CarFields = (0.0, 0.0, 0.0, 0.0, self.params.length_m, self.params.width_m)
         self._cars: dict[str, dict[int, Any]] = {}
-        self._others: dict[str, CarState] = {}
+        self._others: dict[str, CarFields] = {}
         self.conflicts.reset()
 
     def subscribe(self, api: Any) -> None:
@@ -340,7 +340,7 @@ class Sensor:
         overlap. ``cars``: the context subscription's variables of the cars around the ego."""
         prm = self.params
         ex, ey, eh = b.x_m, b.y_m, b.heading_rad
-        others: dict[str, CarState] = {}
+        others: dict[str, CarFields] = {}  # plain tuples in CarState's order: built per car and SUMO step
         nearest = math.inf
         touching: list[tuple[float, str]] = []
         reach = self._reach_m
@@ -351,7 +351,7 @@ class Sensor:
             length, width = values[tc.VAR_LENGTH], values[tc.VAR_WIDTH]
             front_x, front_y = values[tc.VAR_POSITION]
             x, y = centre_from_front(front_x, front_y, heading, length)
-            others[vid] = CarState(x, y, heading, values[tc.VAR_SPEED], length, width)
+            others[vid] = (x, y, heading, values[tc.VAR_SPEED], length, width)
             distance = math.hypot(x - ex, y - ey)
             if distance < nearest:
                 nearest = distance
@@ -361,7 +361,7 @@ class Sensor:
                 touching.append((distance, vid))
         p.nearest_distance_m = nearest
         self._cars, self._others = cars, others
-        self._ego = ego = CarState(ex, ey, eh, b.speed_m_s, prm.length_m, prm.width_m)
+        self._ego = ego = (ex, ey, eh, b.speed_m_s, prm.length_m, prm.width_m)
         p.conflicts = self.conflicts.update(time_s, ego, others)
         reported = []
         if api.simulation.getCollidingVehiclesNumber():
@@ -373,8 +373,8 @@ class Sensor:
         else:
             partner = reported[0].victim if reported[0].collider == EGO_ID else reported[0].collider
         if partner in others:
-            car = others[partner]
-            centre, heading = (car.x_m, car.y_m), car.heading_rad
+            x, y, heading = others[partner][:3]
+            centre = (x, y)
         else:  # reported by SUMO but outside the context radius: read its pose
             heading = math.radians(90.0 - api.vehicle.getAngle(partner))
             front_x, front_y = api.vehicle.getPosition(partner)
@@ -385,7 +385,7 @@ class Sensor:
 
     def _nearby(self) -> list[NearbyCar]:
         """The cars of the last :meth:`sense` in the ego's frame then, nearest first."""
-        ex, ey, eh = self._ego.x_m, self._ego.y_m, self._ego.heading_rad
+        ex, ey, eh = self._ego[:3]
         c, s = math.cos(eh), math.sin(eh)
         nearby = []
         for vid, (x, y, heading, speed, length, _) in self._others.items():
