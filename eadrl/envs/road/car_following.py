@@ -126,16 +126,13 @@ def path_leader(task: RoadTask) -> Neighbour:
     for vid, values in (task.api.vehicle.getContextSubscriptionResults(EGO_ID) or {}).items():
         if vid == EGO_ID:
             continue
-        heading, length = math.radians(90.0 - values[tc.VAR_ANGLE]), values[tc.VAR_LENGTH]
+        heading = math.radians(90.0 - values[tc.VAR_ANGLE])
+        length, width = task.sensor.car_size(task.api.vehicle, vid)
         front_x, front_y = values[tc.VAR_POSITION]
         x, y = centre_from_front(front_x, front_y, heading, length)
         along, across = c * (x - b.x_m) + s * (y - b.y_m), c * (y - b.y_m) - s * (x - b.x_m)
         gap = along - 0.5 * (p.length_m + length)
-        if (
-            along > 0.0
-            and gap < min(best.gap_m, PATH_LENGTH_M)
-            and abs(across) < 0.5 * (p.width_m + values[tc.VAR_WIDTH]) + PATH_MARGIN_M
-        ):
+        if along > 0.0 and gap < min(best.gap_m, PATH_LENGTH_M) and abs(across) < 0.5 * (p.width_m + width) + PATH_MARGIN_M:
             speed = task.api.vehicle.getSpeed(vid) * math.cos(heading - b.heading_rad)
             best = Neighbour(vid, gap, speed - b.speed_m_s, math.inf)
     return best

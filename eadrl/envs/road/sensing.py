@@ -42,8 +42,9 @@ from eadrl.envs.road.route import LaneInfo, RouteGeometry
 EGO_ID = "ego"
 #: context-subscription radius around the ego: footprint overlap, the nearest cars and conflicts [m]
 SENSING_RANGE_M = 60.0
-#: variables of the context subscription
-SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_SPEED)
+#: variables of the context subscription (not the cars' lengths and widths: they do not change, and every subscribed
+#: variable of every car is converted at every step; :meth:`Sensor.car_size` reads them once an episode)
+SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED)
 #: variables of the ego's own subscription (and its leader, subscribed with the look-ahead as parameter)
 EGO_SUBSCRIBED = (tc.VAR_LANE_ID, tc.VAR_LANEPOSITION_LAT)
 #: neighbour slots along the lanes: (name, getNeighbors mode or None for the ego lane, leader?)
@@ -161,6 +162,7 @@ class Sensor:
         self._route_edge = ""
         self._route_lane = ""
         self._min_gaps: dict[str, float] = {}
+        self._sizes: dict[str, tuple[float, float]] = {}
         self._ego: CarFields = (0.0, 0.0, 0.0, 0.0, self.params.length_m, self.params.width_m)
         self._cars: dict[str, dict[int, Any]] = {}
         self._others: dict[str, CarFields] = {}
@@ -215,6 +217,13 @@ class Sensor:
             p.lead = self._neighbour(vehicle, cars, found[0], found[1], True, p.speed_m_s)
         self._surroundings(api, b, time_s, p, cars)
         return p
+
+    def car_size(self, vehicle: Any, vid: str) -> tuple[float, float]:
+        """Length and width of car ``vid`` [m], read from SUMO once an episode (SUMO's vehicle types do not change)."""
+        size = self._sizes.get(vid)
+        if size is None:
+            size = self._sizes[vid] = (vehicle.getLength(vid), vehicle.getWidth(vid))
+        return size
 
     def complete(self, api: Any, p: Perception) -> None:
         """Add the neighbours, the nearest cars and the junction ahead to ``p``, the perception of the SUMO step the
@@ -343,12 +352,12 @@ class Sensor:
         others: dict[str, CarFields] = {}  # plain tuples in CarState's order: built per car and SUMO step
         nearest = math.inf
         touching: list[tuple[float, str]] = []
-        reach = self._reach_m
+        reach, sizes = self._reach_m, self._sizes
         for vid, values in cars.items():
             if vid == EGO_ID:
                 continue
             heading = math.radians(90.0 - values[tc.VAR_ANGLE])
-            length, width = values[tc.VAR_LENGTH], values[tc.VAR_WIDTH]
+            length, width = sizes.get(vid) or self.car_size(api.vehicle, vid)
             front_x, front_y = values[tc.VAR_POSITION]
             x, y = centre_from_front(front_x, front_y, heading, length)
             others[vid] = (x, y, heading, values[tc.VAR_SPEED], length, width)
