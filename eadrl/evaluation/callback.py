@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from eadrl.algorithms.eadrl.eadrl import EADRL
 from eadrl.envs.common.parallel import ParallelNavigationEnv
 from eadrl.evaluation.policy import ModelPolicy, Policy
 from eadrl.evaluation.runner import run_episode
@@ -304,6 +305,82 @@ class EvaluationCallback(BaseCallback):
                 self.logger.record(f"eval/{name}_rate", float(np.mean(values)))
         self._next_step = (self.num_timesteps // self.eval_every + 1) * self.eval_every
         return rows
+
+    def _on_training_end(self) -> None:
+        if self.env is not None:
+            self.env.close()
+            self.env = None
+        if self.subprocess is not None:
+            self.subprocess.close()
+            self.subprocess = None
+
+
+class DeploymentGateCallback(BaseCallback):
+    """Judge an EADRL model's deployment gate (``deployment_gate_validation``) every ``every`` env steps after its
+    switch: stage 1's and stage 2's deterministic policies each run the episodes of ``seeds``, and the gate opens
+    when stage 2's mean return is at least stage 1's (closed otherwise).
+
+    Logged: ``gate/stage_one_return``, ``gate/stage_two_return`` and ``gate/open``.
+
+    :param make_env: builds the validation env (as for :class:`EvaluationCallback`)
+    :param seeds: reset seeds of the validation episodes (apart from the evaluation's and the suites':
+        :data:`~eadrl.evaluation.suites.GATE_SEED_BASE`)
+    :param every: env steps between judgements
+    :param in_subprocess: run the episodes in a :class:`SubprocessEvaluation` child process
+    """
+
+    def __init__(
+        self,
+        make_env: Callable[[], gym.Env | ParallelNavigationEnv],
+        seeds: Sequence[int],
+        every: int,
+        in_subprocess: bool = False,
+    ) -> None:
+        super().__init__()
+        if every < 1 or not seeds:
+            raise ValueError(f"every must be positive and seeds non-empty, got {every} and {list(seeds)}")
+        self.make_env, self.seeds, self.every, self.in_subprocess = make_env, list(seeds), every, in_subprocess
+        self.env: gym.Env | ParallelNavigationEnv | None = None
+        self.subprocess: SubprocessEvaluation | None = None
+        self.eadrl: EADRL
+        self._next_step = 0
+
+    def _on_training_start(self) -> None:
+        if not (isinstance(self.model, EADRL) and self.model.deployment_gate_validation):
+            raise ValueError("DeploymentGateCallback needs an EADRL model with deployment_gate_validation=True")
+        self.eadrl = self.model
+        if self.in_subprocess:
+            self.subprocess = SubprocessEvaluation(self.make_env)
+        else:
+            self.env = self.make_env()
+        self._next_step = -(-self.num_timesteps // self.every) * self.every
+
+    def _on_step(self) -> bool:
+        if self.eadrl.stage == 2 and self.num_timesteps >= self._next_step:
+            self.judge()
+        return True
+
+    def _mean_return(self) -> float:
+        if self.subprocess is not None:
+            rows = self.subprocess.evaluate(self.model, self.seeds)
+        else:
+            assert self.env is not None, "judge() before training started"
+            rows = evaluate_episodes(self.model, self.env, self.seeds)
+        return float(np.mean([row["return"] for row in rows]))
+
+    def judge(self) -> bool:
+        """Run both policies' validation episodes now and set the gate; return whether it is open."""
+        model = self.eadrl
+        model.gate_open = False
+        stage_one = self._mean_return()
+        model.gate_open = True
+        stage_two = self._mean_return()
+        model.gate_open = stage_two >= stage_one
+        self.logger.record("gate/stage_one_return", stage_one)
+        self.logger.record("gate/stage_two_return", stage_two)
+        self.logger.record("gate/open", int(model.gate_open))
+        self._next_step = (self.num_timesteps // self.every + 1) * self.every
+        return bool(model.gate_open)
 
     def _on_training_end(self) -> None:
         if self.env is not None:

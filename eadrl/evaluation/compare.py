@@ -263,8 +263,8 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
     from stable_baselines3.common.logger import configure
 
     from eadrl.algorithms.common.model_files import save_model
-    from eadrl.evaluation.callback import EvaluationCallback, TrainingEpisodeLog
-    from eadrl.evaluation.suites import VALIDATION_SEED_BASE
+    from eadrl.evaluation.callback import DeploymentGateCallback, EvaluationCallback, TrainingEpisodeLog
+    from eadrl.evaluation.suites import GATE_SEED_BASE, VALIDATION_SEED_BASE
 
     torch.set_num_threads(job.threads)
     run_dir = Path(job.run_dir)
@@ -290,6 +290,12 @@ def run_job(job: TrainingJob) -> dict[str, Any]:
         ),
         TrainingEpisodeLog(run_dir / "training_episodes.csv"),
     ]  # fmt: skip
+    if settings.get("deployment_gate_validation"):  # EADRL's gate judged on its own validation episodes
+        gate_seeds = [GATE_SEED_BASE + k for k in range(int(settings["deployment_gate_episodes"]))]
+        callbacks.insert(0, DeploymentGateCallback(
+            functools.partial(make_evaluation_env, job.env, job.n_vessels, job.env_config), gate_seeds,
+            int(settings.get("eval_every", 1000)), in_subprocess=world_of(job.env) == "road",
+        ))  # fmt: skip
     model.learn(total_timesteps=job.steps, callback=callbacks, progress_bar=False)
     save_model(model, run_dir / "model.zip")
     env.close()

@@ -7,7 +7,8 @@ the same episodes.
 Seeds: **training uses seeds 0-999,999** (``eadrl train`` and ``eadrl compare`` refuse others); the suites use
 ``1,000,000 + k`` (:data:`SUITE_SEED_BASE`) and the evaluation callback of the training-stability protocol uses
 ``2,000,000 + k`` (:data:`VALIDATION_SEED_BASE`), so no suite episode is ever seen in training or used to pick a
-model. Where a suite draws its scenario (generated encounters, EBG start perturbations) it draws it from
+model; EADRL's deployment gate judged on validation episodes uses ``3,000,000 + k`` (:data:`GATE_SEED_BASE`), apart
+from both. Where a suite draws its scenario (generated encounters, EBG start perturbations) it draws it from
 ``numpy.random.default_rng(seed)`` of the episode's own seed.
 
 =======================  ==========================================================================================
@@ -42,6 +43,8 @@ AIS_PARALLEL = "ais-parallel"
 SUITE_SEED_BASE = 1_000_000
 #: seeds of the evaluation episodes the training-stability protocol runs during training
 VALIDATION_SEED_BASE = 2_000_000
+#: first seed of the validation episodes on which EADRL's deployment gate is judged (``deployment_gate_validation``)
+GATE_SEED_BASE = 3_000_000
 #: EBG start perturbation: largest position offset per axis [m] and heading offset [deg]
 EBG_POSITION_PERTURBATION_M, EBG_HEADING_PERTURBATION_DEG = 1.0, 0.5
 #: episodes per scenario kind of the road suites

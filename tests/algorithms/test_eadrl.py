@@ -19,6 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from eadrl.algorithms import DRL, EADRL
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
 from eadrl.envs.common.vec_env import SharedPolicyVecEnv
+from eadrl.evaluation.callback import DeploymentGateCallback, evaluate_episodes
 from tests.algorithms.envs import ActionRecorder, ManoeuvreBanditEnv, ManoeuvringEnv, PartitionedEnv, RiskCountEnv
 from tests.envs.common.test_vec_env import ToyLineParallelEnv
 
@@ -344,6 +345,8 @@ def test_drl_baseline_is_td3_with_the_same_networks_and_gaussian_noise() -> None
         ({"deployment_gate_episodes": -1}, "deployment_gate_episodes must be an int of at least 0"),
         ({"deployment_gate_episodes": 2.5}, "deployment_gate_episodes must be an int of at least 0"),
         ({"deployment_gate_episodes": True}, "deployment_gate_episodes must be an int of at least 0"),
+        ({"deployment_gate_validation": 1}, "deployment_gate_validation must be True or False"),
+        ({"deployment_gate_validation": True}, "deployment_gate_validation needs deployment_gate_episodes > 0"),
     ],
 )
 def test_bad_arguments_give_clear_errors(kwargs: dict[str, Any], message: str) -> None:
@@ -624,3 +627,28 @@ def test_deployment_gate_needs_the_episode_returns() -> None:
     model = tiny_eadrl(DummyVecEnv([PartitionedEnv]), deployment_gate_episodes=3)
     with pytest.raises(ValueError, match="wrap the env in stable_baselines3's Monitor"):
         model.learn(30)
+
+
+def test_deployment_gate_judged_on_validation_episodes_of_both_policies() -> None:
+    model = tiny_eadrl(
+        PartitionedEnv(), max_function_learning_steps=100, deployment_gate_episodes=2, deployment_gate_validation=True
+    )
+    gate = DeploymentGateCallback(PartitionedEnv, [3_000_000, 3_000_001], every=50)
+    model.learn(160, callback=gate)  # judged at steps 101 (the first in stage 2) and 150
+    assert model.stage == 2 and gate._next_step == 200
+    model._update_info_buffer(*_episode_ends([1e9] * 2))  # training returns do not move a validation gate
+    expected = model.gate_open
+    model.gate_open = False
+    stage_one = np.mean([row["return"] for row in evaluate_episodes(model, PartitionedEnv(), gate.seeds)])
+    model.gate_open = True
+    stage_two = np.mean([row["return"] for row in evaluate_episodes(model, PartitionedEnv(), gate.seeds)])
+    assert expected == (stage_two >= stage_one)
+    assert stage_one != stage_two  # the two policies differ on these episodes
+    gate.env = PartitionedEnv()
+    assert gate.judge() == expected == model.gate_open  # the same networks: the same judgement
+
+
+def test_deployment_gate_callback_needs_a_validation_gate() -> None:
+    model = tiny_eadrl(PartitionedEnv(), deployment_gate_episodes=2)
+    with pytest.raises(ValueError, match="needs an EADRL model with deployment_gate_validation=True"):
+        model.learn(10, callback=DeploymentGateCallback(PartitionedEnv, [3_000_000], every=50))

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from stable_baselines3 import TD3
@@ -99,6 +100,20 @@ def test_overrides_reach_only_the_algorithms_that_take_them(tmp_path: Path) -> N
     assert [(j.algorithm, j.seed) for j in jobs] == [("EADRL", 0), ("TD3", 0), ("EADRL", 1), ("TD3", 1)]
     assert jobs[0].hyperparams["max_function_learning_steps"] == 7 and "max_function_learning_steps" not in jobs[1].hyperparams
     assert jobs[3].run_dir == str(tmp_path / "Pendulum-v1" / "TD3" / "seed_1")
+
+
+def test_a_validation_gate_is_judged_on_its_own_episodes_in_a_compare_job(tmp_path: Path) -> None:
+    overrides = {
+        "min_function_learning_steps": 50, "max_function_learning_steps": 100, "deployment_gate_episodes": 1,
+        "deployment_gate_validation": True,
+        "eval_every": 100, "eval_episodes": 1, "learning_starts": 50, "policy_kwargs": {"net_arch": [8]},
+    }  # fmt: skip
+    [job] = compare_jobs(["EADRL"], "Pendulum-v1", [0], 800, tmp_path, overrides=overrides)  # logs after 4 episodes
+    compare.run_job(job)
+    progress = pd.read_csv(Path(job.run_dir) / "progress.csv")
+    judged = progress["gate/open"].dropna()
+    assert len(judged) >= 1 and set(judged) <= {0, 1}
+    assert progress["gate/stage_one_return"].dropna().size == judged.size
 
 
 def test_stability_rows_flatten_a_summary() -> None:

@@ -74,6 +74,15 @@ def _has_legacy_classifier(path: str | pathlib.Path | io.BufferedIOBase) -> bool
     return b"eadrl.common.classifier" in base64.b64decode(entry[":serialized:"])
 
 
+def _check_deployment_settings(critic_arbitration: bool, gate_validation: bool, gate_episodes: int) -> None:
+    """Raise ``ValueError`` for a non-bool flag, or a validation gate without episodes."""
+    for name, flag in (("critic_arbitration", critic_arbitration), ("deployment_gate_validation", gate_validation)):
+        if not isinstance(flag, bool):
+            raise ValueError(f"{name} must be True or False, got {flag!r}")
+    if gate_validation and gate_episodes == 0:
+        raise ValueError("deployment_gate_validation needs deployment_gate_episodes > 0 (episodes per judgement)")
+
+
 def _check_update_settings(function_learning_update: str, final_regression_weight: float, release_explorer: bool) -> None:
     """Raise ``ValueError`` for a bad stage-1 update or release setting (see :class:`EADRL`)."""
     if function_learning_update not in _FUNCTION_LEARNING_UPDATES:
@@ -186,7 +195,11 @@ class EADRL(DRL):
     the switch on). It is checked at every episode end, so it can close again. The rollouts always act with stage
     2's policy, so that its training episodes measure it; only ``predict`` (evaluation, deployment) is gated. This
     is safe policy improvement's rule -- deploy a new policy only once it is not worse than the one it replaces --
-    judged on training returns (the env's ``Monitor`` statistics), never on evaluation episodes.
+    judged on training returns (the env's ``Monitor`` statistics), never on evaluation episodes. Training returns
+    carry the exploration noise, which costs stage 2's continuous actions more than stage 1's snapped ones; with
+    ``deployment_gate_validation`` the gate is instead judged on K validation episodes of both deterministic policies
+    on the same starts by :class:`~eadrl.evaluation.callback.DeploymentGateCallback` (which ``eadrl compare`` adds;
+    without it the gate stays closed), closed from the switch until its first judgement.
 
     **Defaults** (our choices). ``state_radius`` 0.1, ``function_learning_noise_std`` 0.1 and
     ``classic_mix_fraction`` 0.1 were chosen on Pendulum-v1 with the earlier pool (one table entry per sub-space
@@ -251,7 +264,10 @@ class EADRL(DRL):
     :param critic_arbitration: in stage 2, act (and ``predict``) with whichever of the actor's action and the
         classic actions the twin critics' minimum values most at the observation, instead of the actor's action
     :param deployment_gate_episodes: training episodes K over which the deployment gate compares stage 2's returns
-        with stage 1's (0: no gate, ``predict`` deploys stage 2's policy from the switch on)
+        with stage 1's (0: no gate, ``predict`` deploys stage 2's policy from the switch on), or validation episodes
+        per judgement with ``deployment_gate_validation``
+    :param deployment_gate_validation: judge the deployment gate on validation episodes (the callback), not on
+        training returns; needs ``deployment_gate_episodes`` > 0
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -302,6 +318,7 @@ class EADRL(DRL):
         regression_target_state: RegressionTargetState = "observation",
         critic_arbitration: bool = False,
         deployment_gate_episodes: int = 0,
+        deployment_gate_validation: bool = False,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -331,8 +348,7 @@ class EADRL(DRL):
                 "regression_target_state='classic_state' needs function_learning_update='classic' (the 'td3' update "
                 f"has no regression), got {function_learning_update!r}"
             )
-        if not isinstance(critic_arbitration, bool):
-            raise ValueError(f"critic_arbitration must be True or False, got {critic_arbitration!r}")
+        _check_deployment_settings(critic_arbitration, deployment_gate_validation, deployment_gate_episodes)
         if function_learning_acts_on not in _FUNCTION_LEARNING_INPUTS:
             raise ValueError(
                 f"function_learning_acts_on must be one of {_FUNCTION_LEARNING_INPUTS}, got {function_learning_acts_on!r}"
@@ -417,6 +433,7 @@ class EADRL(DRL):
         self.regression_target_state: RegressionTargetState = regression_target_state
         self.critic_arbitration = critic_arbitration
         self.deployment_gate_episodes = int(deployment_gate_episodes)
+        self.deployment_gate_validation = deployment_gate_validation
         #: mean return of the last ``deployment_gate_episodes`` training episodes of stage 1 (None: the gate is off,
         #: or no episode ended before the switch)
         self.gate_reference_return: float | None = None
@@ -853,7 +870,7 @@ class EADRL(DRL):
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         """SB3's episode statistics, and the deployment gate's window of training returns."""
         super()._update_info_buffer(infos, dones)
-        if self.deployment_gate_episodes == 0:
+        if self.deployment_gate_episodes == 0 or self.deployment_gate_validation:
             return
         returns = [float(info["episode"]["r"]) for info in infos if "episode" in info]
         self._episode_info_seen = self._episode_info_seen or bool(returns)
@@ -915,7 +932,7 @@ class EADRL(DRL):
             self.policy.add_stage_one_actor()
             self.gate_reference_return = float(np.mean(self.gate_returns)) if self.gate_returns else None
             self.gate_returns.clear()
-            self.gate_open = self.gate_reference_return is None
+            self.gate_open = self.gate_reference_return is None and not self.deployment_gate_validation
         if getattr(self, "_logger", None) is not None:  # not yet configured when switching in _setup_model
             self.logger.record("eadrl/switch_step", self.switch_step)
             self.logger.record("eadrl/switch_reason", reason)
