@@ -243,7 +243,57 @@ class SubprocessEvaluation:
         return False
 
 
-class EvaluationCallback(BaseCallback):
+class _PeriodicEpisodes(BaseCallback):
+    """Episodes of fixed seeds every ``every`` env steps, on an env of the callback's own (built at the start of
+    training, in a :class:`SubprocessEvaluation` child with ``in_subprocess``) and closed at its end."""
+
+    def __init__(
+        self,
+        make_env: Callable[[], gym.Env | ParallelNavigationEnv],
+        seeds: Sequence[int],
+        every: int,
+        in_subprocess: bool,
+        every_name: str,
+    ) -> None:
+        super().__init__()
+        if every < 1 or not seeds:
+            raise ValueError(f"{every_name} must be positive and seeds non-empty, got {every} and {list(seeds)}")
+        self.make_env, self.seeds, self.every, self.in_subprocess = make_env, list(seeds), every, in_subprocess
+        self.env: gym.Env | ParallelNavigationEnv | None = None
+        self.subprocess: SubprocessEvaluation | None = None
+        self._next_step = 0
+
+    def _open_env(self) -> None:
+        """Build the env (or the child) and schedule the next run at the next multiple of ``every``."""
+        if self.in_subprocess:
+            self.subprocess = SubprocessEvaluation(self.make_env)
+        else:
+            self.env = self.make_env()
+        self._next_step = -(-self.num_timesteps // self.every) * self.every  # continuing a run
+
+    def _due(self) -> bool:
+        return self.num_timesteps >= self._next_step
+
+    def _run_episodes(self) -> list[dict[str, Any]]:
+        """:func:`evaluate_episodes` of the model on the seeds now, and the next run scheduled."""
+        if self.subprocess is not None:
+            rows = self.subprocess.evaluate(self.model, self.seeds)
+        else:
+            assert self.env is not None, "episodes before training started"
+            rows = evaluate_episodes(self.model, self.env, self.seeds)
+        self._next_step = (self.num_timesteps // self.every + 1) * self.every
+        return rows
+
+    def _on_training_end(self) -> None:
+        if self.env is not None:
+            self.env.close()
+            self.env = None
+        if self.subprocess is not None:
+            self.subprocess.close()
+            self.subprocess = None
+
+
+class EvaluationCallback(_PeriodicEpisodes):
     """Evaluate the deterministic policy on fixed episodes every ``eval_every`` env steps.
 
     :param make_env: builds the evaluation env (called once, at the start of training; in the child process with
@@ -263,59 +313,33 @@ class EvaluationCallback(BaseCallback):
         path: Path,
         in_subprocess: bool = False,
     ) -> None:
-        super().__init__()
-        if eval_every < 1 or not seeds:
-            raise ValueError(f"eval_every must be positive and seeds non-empty, got {eval_every} and {list(seeds)}")
-        self.make_env, self.seeds, self.eval_every = make_env, list(seeds), eval_every
-        self.in_subprocess = in_subprocess
+        super().__init__(make_env, seeds, eval_every, in_subprocess, "eval_every")
         self.log = _CsvLog(path, EVALUATION_COLUMNS)
-        self.env: gym.Env | ParallelNavigationEnv | None = None
-        self.subprocess: SubprocessEvaluation | None = None
-        self._next_step = 0
 
     def _on_training_start(self) -> None:
-        if self.in_subprocess:
-            self.subprocess = SubprocessEvaluation(self.make_env)
-        else:
-            self.env = self.make_env()
-        # Continuing a run: the next evaluation is the next multiple of eval_every.
-        self._next_step = -(-self.num_timesteps // self.eval_every) * self.eval_every
+        self._open_env()
         if self.num_timesteps == 0:
             self.evaluate()
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next_step:
+        if self._due():
             self.evaluate()
         return True
 
     def evaluate(self) -> list[dict[str, Any]]:
         """Run the evaluation episodes now, log and append them."""
-        if self.subprocess is not None:
-            episodes = self.subprocess.evaluate(self.model, self.seeds)
-        else:
-            assert self.env is not None, "evaluate() before training started"
-            episodes = evaluate_episodes(self.model, self.env, self.seeds)
         stage = getattr(self.model, "stage", None)
-        rows = [{"step": self.num_timesteps, "stage": stage, **row} for row in episodes]
+        rows = [{"step": self.num_timesteps, "stage": stage, **row} for row in self._run_episodes()]
         self.log.append(rows)
         self.logger.record("eval/mean_return", float(np.mean([r["return"] for r in rows])))
         for name in ("success", "collision"):
             values = [r[name] for r in rows if r[name] is not None]
             if values:
                 self.logger.record(f"eval/{name}_rate", float(np.mean(values)))
-        self._next_step = (self.num_timesteps // self.eval_every + 1) * self.eval_every
         return rows
 
-    def _on_training_end(self) -> None:
-        if self.env is not None:
-            self.env.close()
-            self.env = None
-        if self.subprocess is not None:
-            self.subprocess.close()
-            self.subprocess = None
 
-
-class DeploymentGateCallback(BaseCallback):
+class DeploymentGateCallback(_PeriodicEpisodes):
     """Judge an EADRL model's deployment gate (``deployment_gate_validation``) every ``every`` env steps after its
     switch: stage 1's and stage 2's deterministic policies each run the episodes of ``seeds``, and the gate opens
     when stage 2's mean return is at least stage 1's (closed otherwise).
@@ -336,37 +360,22 @@ class DeploymentGateCallback(BaseCallback):
         every: int,
         in_subprocess: bool = False,
     ) -> None:
-        super().__init__()
-        if every < 1 or not seeds:
-            raise ValueError(f"every must be positive and seeds non-empty, got {every} and {list(seeds)}")
-        self.make_env, self.seeds, self.every, self.in_subprocess = make_env, list(seeds), every, in_subprocess
-        self.env: gym.Env | ParallelNavigationEnv | None = None
-        self.subprocess: SubprocessEvaluation | None = None
+        super().__init__(make_env, seeds, every, in_subprocess, "every")
         self.eadrl: EADRL
-        self._next_step = 0
 
     def _on_training_start(self) -> None:
         if not (isinstance(self.model, EADRL) and self.model.deployment_gate_validation):
             raise ValueError("DeploymentGateCallback needs an EADRL model with deployment_gate_validation=True")
         self.eadrl = self.model
-        if self.in_subprocess:
-            self.subprocess = SubprocessEvaluation(self.make_env)
-        else:
-            self.env = self.make_env()
-        self._next_step = -(-self.num_timesteps // self.every) * self.every
+        self._open_env()
 
     def _on_step(self) -> bool:
-        if self.eadrl.stage == 2 and self.num_timesteps >= self._next_step:
+        if self.eadrl.stage == 2 and self._due():
             self.judge()
         return True
 
     def _mean_return(self) -> float:
-        if self.subprocess is not None:
-            rows = self.subprocess.evaluate(self.model, self.seeds)
-        else:
-            assert self.env is not None, "judge() before training started"
-            rows = evaluate_episodes(self.model, self.env, self.seeds)
-        return float(np.mean([row["return"] for row in rows]))
+        return float(np.mean([row["return"] for row in self._run_episodes()]))
 
     def judge(self) -> bool:
         """Run both policies' validation episodes now and set the gate; return whether it is open."""
@@ -379,16 +388,7 @@ class DeploymentGateCallback(BaseCallback):
         self.logger.record("gate/stage_one_return", stage_one)
         self.logger.record("gate/stage_two_return", stage_two)
         self.logger.record("gate/open", int(model.gate_open))
-        self._next_step = (self.num_timesteps // self.every + 1) * self.every
         return bool(model.gate_open)
-
-    def _on_training_end(self) -> None:
-        if self.env is not None:
-            self.env.close()
-            self.env = None
-        if self.subprocess is not None:
-            self.subprocess.close()
-            self.subprocess = None
 
 
 class TrainingEpisodeLog(BaseCallback):
