@@ -21,7 +21,13 @@ from stable_baselines3.common.callbacks import CallbackList
 from eadrl.algorithms import ALGORITHMS
 from eadrl.envs.road.simulation import SumoInstanceError
 from eadrl.evaluation import compare
-from eadrl.evaluation.callback import EvaluationCallback, EvaluationProcessError, SubprocessEvaluation, evaluate_episodes
+from eadrl.evaluation.callback import (
+    DeploymentGateCallback,
+    EvaluationCallback,
+    EvaluationProcessError,
+    SubprocessEvaluation,
+    evaluate_episodes,
+)
 from eadrl.evaluation.compare import (
     SHARED_SETTINGS,
     build_model,
@@ -100,6 +106,14 @@ def test_overrides_reach_only_the_algorithms_that_take_them(tmp_path: Path) -> N
     assert [(j.algorithm, j.seed) for j in jobs] == [("EADRL", 0), ("TD3", 0), ("EADRL", 1), ("TD3", 1)]
     assert jobs[0].hyperparams["max_function_learning_steps"] == 7 and "max_function_learning_steps" not in jobs[1].hyperparams
     assert jobs[3].run_dir == str(tmp_path / "Pendulum-v1" / "TD3" / "seed_1")
+
+
+def test_episode_callbacks_refuse_a_bad_interval_or_no_seeds(tmp_path: Path) -> None:
+    make = functools.partial(make_evaluation_env, "Pendulum-v1")
+    with pytest.raises(ValueError, match=r"eval_every must be positive and seeds non-empty, got 0 and \[2000000\]"):
+        EvaluationCallback(make, [2_000_000], 0, tmp_path / "e.csv")
+    with pytest.raises(ValueError, match=r"every must be positive and seeds non-empty, got 100 and \[\]"):
+        DeploymentGateCallback(make, [], 100)
 
 
 def test_a_validation_gate_is_judged_on_its_own_episodes_in_a_compare_job(tmp_path: Path) -> None:
