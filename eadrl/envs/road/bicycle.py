@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from eadrl.envs.common.scalars import clamp
+
 
 @dataclass(frozen=True)
 class BicycleParams:
@@ -80,7 +82,7 @@ class KinematicBicycle:
         self.heading_rad = heading
         self.x_m = front_x_m - half * math.cos(heading)
         self.y_m = front_y_m - half * math.sin(heading)
-        self.speed_m_s = min(max(speed_m_s, 0.0), self.params.max_speed_m_s)
+        self.speed_m_s = clamp(speed_m_s, 0.0, self.params.max_speed_m_s)
         self.steer_rad = self.accel_m_s2 = self.yaw_rate_rad_s = 0.0
         self._update_front()
 
@@ -97,13 +99,13 @@ class KinematicBicycle:
         mid-step speed, slip angle and heading (second order in ``dt_s``).
         """
         p = self.params
-        accel = min(max(accel_m_s2, -p.max_decel_m_s2), p.max_accel_m_s2)
-        speed = min(max(self.speed_m_s + accel * dt_s, 0.0), p.max_speed_m_s)
+        accel = clamp(accel_m_s2, -p.max_decel_m_s2, p.max_accel_m_s2)
+        speed = clamp(self.speed_m_s + accel * dt_s, 0.0, p.max_speed_m_s)
         self.accel_m_s2 = (speed - self.speed_m_s) / dt_s  # what the car achieved (no braking below standstill)
         limit = self.steer_limit_rad(speed)
         max_change = p.max_steer_rate_rad_s * dt_s
-        change = min(max(min(max(steer_rad, -limit), limit) - self.steer_rad, -max_change), max_change)
-        steer = min(max(self.steer_rad + change, -limit), limit)
+        change = clamp(clamp(steer_rad, -limit, limit) - self.steer_rad, -max_change, max_change)
+        steer = clamp(self.steer_rad + change, -limit, limit)
         mean_speed = 0.5 * (self.speed_m_s + speed)
         beta = math.atan(p.rear_axle_to_cg_m / p.wheelbase_m * math.tan(0.5 * (self.steer_rad + steer)))
         yaw_rate = mean_speed / p.rear_axle_to_cg_m * math.sin(beta)

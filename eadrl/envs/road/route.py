@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 from shapely.geometry import LineString
 
+from eadrl.envs.common.scalars import clamp
+
 #: spacing of the resampled reference line [m]
 STEP_M = 1.0
 #: half width of the moving average applied to the heading [m] (spreads the small kinks at edge joins)
@@ -263,7 +265,7 @@ class RouteGeometry:
             to the left; distance [m] from ``s_m`` to where the ego's lane leaves the route, 0 if it already has)
         """
         ends = self.usable_end_s_m[edge_index]
-        lane = min(max(lane, 0), len(ends) - 1)
+        lane = clamp(lane, 0, len(ends) - 1)
         return self._guidance_change[edge_index][lane], max(ends[lane] - s_m, 0.0)
 
     def next_lane(self, edge_index: int, lane: int) -> int:
@@ -297,12 +299,12 @@ class RouteGeometry:
         heading = self._heading[k]
         c, s = math.cos(heading), math.sin(heading)
         dx, dy = x_m - xs[k], y_m - ys[k]
-        along = min(max(self._s[k] + c * dx + s * dy, 0.0), self.length_m)
+        along = clamp(self._s[k] + c * dx + s * dy, 0.0, self.length_m)
         return along, c * dy - s * dx, k
 
     def sample_index(self, s_m: float) -> int:
         """Index of the sample nearest arc length ``s_m`` (clamped to the line)."""
-        return min(max(int(s_m / STEP_M + 0.5), 0), len(self._s) - 1)
+        return clamp(int(s_m / STEP_M + 0.5), 0, len(self._s) - 1)
 
     def at(self, values: list[float], s_m: float) -> float:
         """Value of a per-sample list (:attr:`heading_list`, :attr:`curvature_list`) at arc length ``s_m`` (clamped)."""
@@ -322,7 +324,7 @@ class RouteGeometry:
         """Route edge index (:meth:`edge_index_at`) and position along it [m] of arc length ``s_m``."""
         k = self.edge_index_at(s_m)
         start = self.edge_start_list[k]
-        return k, min(max(s_m - start, 0.0), self.edge_end_list[k] - start)
+        return k, clamp(s_m - start, 0.0, self.edge_end_list[k] - start)
 
 
 class _Polyline:
@@ -423,7 +425,7 @@ class CurveSpeeds:
         """``min_j sqrt(a_lat / |kappa_j| + 2 b d_j)`` over the samples ``j`` at distances ``d_j`` in [0, reach] from
         ``s_m`` (``inf`` on a straight) [m/s]."""
         n = len(self._bent_before) - 1
-        first = min(max(int(s_m / STEP_M), 0), n - 1)
+        first = clamp(int(s_m / STEP_M), 0, n - 1)
         last = min(int((s_m + reach_m) / STEP_M) + 1, n - 1)
         if self._bent_before[last + 1] <= self._bent_before[first]:
             return math.inf

@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 import traci.constants as tc
 
 from eadrl.envs.common.geometry import rectangles_overlap
+from eadrl.envs.common.scalars import clamp
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.config import RoadConfig
 from eadrl.envs.road.conflicts import CarFields, ConflictSnapshot, ConflictTracker
@@ -252,10 +253,10 @@ class Sensor:
             # inside a junction the lanes run parallel to the reference line (its lane index goes from the lane it
             # leaves to the lane it enters): count whole lane widths from the line, continuous at both ends
             shift = round(p.route_lateral_m / width)
-            p.lane_index = min(max(round(line_lane) + shift, 0), n - 1)
+            p.lane_index = clamp(round(line_lane) + shift, 0, n - 1)
             p.lateral_offset_m = p.route_lateral_m - shift * width
         else:
-            p.lane_index = min(max(round(position), 0), n - 1)
+            p.lane_index = clamp(round(position), 0, n - 1)
             p.lateral_offset_m = (position - p.lane_index) * width
         p.lanes_left, p.lanes_right = float(n - 1 - p.lane_index), float(p.lane_index)
         p.route_lane_change, p.route_lane_distance_m = route.lane_guidance(k, p.lane_index, s)

@@ -71,6 +71,7 @@ from numpy.typing import NDArray
 
 from eadrl.envs.common.config import EnvConfig
 from eadrl.envs.common.features import BehaviourPartition, ClassicManoeuvres, Feature, FeatureBins, ObservationLayout
+from eadrl.envs.common.scalars import clamp
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.bicycle import BicycleParams, KinematicBicycle
 from eadrl.envs.road.car_following import JUNCTION_GUARD_M, IdmParams, follow_acceleration, path_leader, signal_stop_m
@@ -702,7 +703,7 @@ class RoadTask(NavigationTask):
             change, left_m = p.route_lane_change, p.route_lane_distance_m
             if change and left_m < max(ROUTE_CHANGE_DISTANCE_M, ROUTE_CHANGE_TIME_S * p.speed_m_s):
                 n_lanes = route.n_lanes[route.edges[p.edge_index]]
-                self.target_lane = min(max(self.target_lane + (1 if change > 0 else -1), 0), n_lanes - 1)
+                self.target_lane = clamp(self.target_lane + (1 if change > 0 else -1), 0, n_lanes - 1)
         towards = p.lanes_left if lateral > 0.0 else p.lanes_right  # lanes on that side: never off the road
         shift = math.copysign(p.lane_width_m, lateral) if abs(lateral) > LANE_ACTION_THRESHOLD and towards else 0.0
         return self._steer_to_path(lambda s: self._target_offset_m(s) + shift)
@@ -718,10 +719,10 @@ class RoadTask(NavigationTask):
         if self._fresh_meta:
             name = META_ACTIONS[meta]
             if name in ("left", "right"):
-                self.target_lane = min(max(self.target_lane + (1 if name == "left" else -1), 0), n_lanes - 1)
+                self.target_lane = clamp(self.target_lane + (1 if name == "left" else -1), 0, n_lanes - 1)
             elif name in ("faster", "slower"):
                 step = cfg.meta_speed_step_m_s if name == "faster" else -cfg.meta_speed_step_m_s
-                self.meta_speed_m_s = min(max(self.meta_speed_m_s + step, 0.0), p.max_speed_m_s)
+                self.meta_speed_m_s = clamp(self.meta_speed_m_s + step, 0.0, p.max_speed_m_s)
             self._fresh_meta = False
         if settled and self.s_m >= route.edge_start_list[k]:  # on the edge, not inside a junction
             change, left_m = route.lane_guidance(k, self.target_lane, self.s_m)
