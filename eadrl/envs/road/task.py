@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -215,6 +216,8 @@ class RoadTask(NavigationTask):
         #: car following of the follow mode
         self.idm = IdmParams()
         self.layout = self._build_layout()
+        #: packs an observation row into the bytes of a float64 array in one call (numpy converts a list one by one)
+        self._row_packer = struct.Struct(f"{len(self.layout)}d")
         self.partition = self._build_partition()
         self._manoeuvres = self._build_manoeuvres()
         self.session = SumoSession(cfg.backend, cfg.gui)  # starts SUMO (and claims libsumo) at the first reset
@@ -883,7 +886,9 @@ class RoadTask(NavigationTask):
         row += [0.0] * (6 * (N_NEARBY - len(nearby)))
         kinds = self._conflict_kinds()
         row += (min(kinds[CROSSING].ttc_s, cap), min(kinds[ONCOMING].ttc_s, cap), min(kinds[FOLLOW].ttc_s, cap))
-        return np.array([row])
+        observation = np.empty((1, len(row)))
+        self._row_packer.pack_into(observation, 0, *row)
+        return observation
 
     def reward_terms(self) -> NDArray[np.float64]:
         return self._terms
