@@ -56,6 +56,9 @@ class ObservationLayout:
         self.low = np.array([f.low for f in features], dtype=np.float64)
         self.high = np.array([f.high for f in features], dtype=np.float64)
         self.scale = 2.0 / (self.high - self.low)  # normalised units per raw unit
+        # the normalised bounds as arrays: numpy converts a Python scalar operand anew at every call
+        self._ones = np.ones(len(features))
+        self._minus_ones = -self._ones
 
     def __len__(self) -> int:
         return len(self.features)
@@ -79,8 +82,8 @@ class ObservationLayout:
         """Map raw values (..., D) to [-1, 1], clipping values outside the declared range."""
         scaled = raw - self.low
         scaled *= self.scale
-        scaled -= 1.0
-        return np.minimum(np.maximum(scaled, -1.0, out=scaled), 1.0, out=scaled).astype(np.float32)
+        scaled -= self._ones
+        return np.minimum(np.maximum(scaled, self._minus_ones, out=scaled), self._ones, out=scaled).astype(np.float32)
 
     def denormalise(self, normalised: NDArray[np.floating]) -> NDArray[np.float64]:
         """Map normalised values (..., D) back to raw units (inverse of :meth:`normalise` inside the range)."""
