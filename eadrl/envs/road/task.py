@@ -887,7 +887,7 @@ class RoadTask(NavigationTask):
         kinds = self._conflict_kinds()
         row += (min(kinds[CROSSING].ttc_s, cap), min(kinds[ONCOMING].ttc_s, cap), min(kinds[FOLLOW].ttc_s, cap))
         observation = np.empty((1, len(row)))
-        self._row_packer.pack_into(observation, 0, *row)
+        self._row_packer.pack_into(observation, 0, *row)  # type: ignore[arg-type]  # numpy arrays are buffers
         return observation
 
     def reward_terms(self) -> NDArray[np.float64]:
