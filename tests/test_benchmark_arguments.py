@@ -20,6 +20,7 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
         ("bench_road.py", ["--env", "Pendulum-v1"], "--env Pendulum-v1: not a road env"),
         ("profile_road_step.py", ["--steps", "0"], "--steps must be at least 1, got 0"),
         ("profile_road_step.py", ["--env", "eadrl/SeaEncounter-v0"], "--env eadrl/SeaEncounter-v0: not a road env"),
+        ("count_road_step.py", ["--steps", "0"], "--steps must be at least 1, got 0"),
     ],
 )
 def test_bad_arguments_are_refused(script: str, args: list[str], expected: str) -> None:
