@@ -18,10 +18,13 @@ from __future__ import annotations
 import argparse
 import ctypes
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from eadrl.evaluation.compare import world_of
 
 #: the C function of a bare SUMO step
 SUMO_STEP = "libsumo::Simulation::step("
@@ -73,6 +76,8 @@ def _inclusive_counts(out_file: Path) -> tuple[int, int]:
         (int(line.split()[0].replace(",", "")) for line in report.splitlines() if SUMO_STEP in line and "(" in line),
         default=0,
     )
+    if sumo == 0:
+        raise SystemExit(f"{out_file}: no {SUMO_STEP}...) in the callgrind report (libsumo without symbols?)")
     return total, sumo
 
 
@@ -86,6 +91,11 @@ def main() -> None:
     args = parser.parse_args()
     if args.steps < 1:
         parser.error(f"--steps must be at least 1, got {args.steps}")
+    if world_of(args.env) != "road":
+        parser.error(f"--env {args.env}: not a road env (an eadrl/Road* id)")
+    missing = [tool for tool in ("valgrind", "callgrind_annotate", "cc") if shutil.which(tool) is None]
+    if missing and not args.inner:
+        parser.error(f"needs {', '.join(missing)} on PATH (valgrind and a C compiler)")
     if args.inner:
         sumo_steps = run_steps(args.env, args.config, args.steps, args.seed, Path(args.inner).parent)
         Path(args.inner).write_text(str(sumo_steps))
