@@ -26,6 +26,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from eadrl.envs.common.scalars import clamp
 from eadrl.envs.common.task import NavigationTask
 from eadrl.envs.road.car_following import (
     JUNCTION_GUARD_M,
@@ -234,7 +235,7 @@ class IdmMobil(Policy):
         if edge != self._edge:  # on a new route edge (or in the junction before it): the lane the ego is nearest to
             self._edge = edge
             nearest = round(route.reference_lane[edge] + road.route_lateral_m / road.lane_width_m)
-            self.target_lane = min(max(nearest, 0), route.n_lanes[edge] - 1)
+            self.target_lane = clamp(nearest, 0, route.n_lanes[edge] - 1)
         desired = max(min(cfg.target_speed_m_s, road.speed_limit_m_s), 0.1)
         reach = desired * desired / (2.0 * self.idm.comfort_decel_m_s2)
         curve_speed = route.curve_speeds.speed_m_s(road.s_m, CURVE_LATERAL_ACCEL_M_S2, self.idm.comfort_decel_m_s2, reach)
