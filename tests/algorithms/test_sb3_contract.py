@@ -76,7 +76,8 @@ def test_overridden_hooks_keep_their_signatures() -> None:
 
 def test_td3_constructor_takes_every_keyword_drl_passes() -> None:
     td3 = set(params(TD3.__init__))
-    drl = set(params(DRL.__init__)) - {"exploration_noise_std", "deployed_actor_tau"}
+    own = {"exploration_noise_std", "deployed_actor_tau", "temporal_smoothness", "spatial_smoothness", "smoothness_noise_std"}
+    drl = set(params(DRL.__init__)) - own
     assert drl <= td3, drl - td3
     assert "_init_setup_model" in td3
 

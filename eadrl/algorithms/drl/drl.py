@@ -18,6 +18,7 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from stable_baselines3.td3.td3 import TD3
+from torch.nn import functional as F
 
 from eadrl.algorithms.common.buffers import ActiveTransitionReplayBuffer
 from eadrl.algorithms.common.legacy import register_legacy_modules
@@ -59,7 +60,8 @@ class DRL(TD3):
     scaled action when ``action_noise`` is None (TD3's default is no noise at all; 0.1 is rl-zoo3's TD3 setting
     for Pendulum and the continuous-control envs) and :class:`~eadrl.algorithms.common.buffers.ActiveTransitionReplayBuffer`
     (identical to ReplayBuffer without ``info["active"]``) so finished vessels of a multi-vessel VecEnv are skipped,
-    and by an optional deployed actor (``deployed_actor_tau``, off by default).
+    and by two options, both off by default: a deployed actor (``deployed_actor_tau``) and CAPS's smoothness terms in
+    the actor's loss (``temporal_smoothness``, ``spatial_smoothness``).
 
     TD3 parameters as :class:`stable_baselines3.TD3`: policy, env, learning_rate, buffer_size, learning_starts,
     batch_size, tau, gamma, train_freq, gradient_steps, action_noise, replay_buffer_class, replay_buffer_kwargs,
@@ -72,6 +74,16 @@ class DRL(TD3):
         actor's weights (Nikishin et al. 2018, "Improving stability in deep reinforcement learning with weight
         averaging") that ``predict``, and so the rollouts and every evaluation, act with; 1 / tau gradient steps is
         its time constant. 0, the default, acts with the actor itself, as TD3 does
+    :param temporal_smoothness: weight of CAPS's temporal term (Mysore et al. 2021, "Regularizing action policies
+        for smooth control with reinforcement learning") in the actor's loss: the batch mean of the squared distance
+        between the actor's scaled actions at a transition's observation and at its successor (terminal
+        transitions left out). 0, the default, adds nothing
+    :param spatial_smoothness: weight of CAPS's spatial term: the batch mean of the squared distance between the
+        actor's scaled actions at the observation and at the observation plus Gaussian noise of
+        ``smoothness_noise_std`` (0, the default, adds nothing). With either weight above 0 the critic's term of the
+        actor's loss is divided by the batch's mean absolute value of Q (as TD3+BC does, Fujimoto & Gu 2021), so
+        that the weights do not depend on the reward's scale
+    :param smoothness_noise_std: std of that noise, in the policy's input units
     :param _init_setup_model: whether to build the networks at creation
     """
 
@@ -93,6 +105,9 @@ class DRL(TD3):
         action_noise: ActionNoise | None = None,
         exploration_noise_std: float = 0.1,
         deployed_actor_tau: float = 0.0,
+        temporal_smoothness: float = 0.0,
+        spatial_smoothness: float = 0.0,
+        smoothness_noise_std: float = 0.05,
         replay_buffer_class: type[ReplayBuffer] | None = ActiveTransitionReplayBuffer,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -137,8 +152,14 @@ class DRL(TD3):
         )
         check_finite("exploration_noise_std", exploration_noise_std, 0.0)
         check_finite("deployed_actor_tau", deployed_actor_tau, 0.0, 1.0)
+        check_finite("temporal_smoothness", temporal_smoothness, 0.0)
+        check_finite("spatial_smoothness", spatial_smoothness, 0.0)
+        check_finite("smoothness_noise_std", smoothness_noise_std, 0.0)
         self.exploration_noise_std = float(exploration_noise_std)
         self.deployed_actor_tau = float(deployed_actor_tau)
+        self.temporal_smoothness = float(temporal_smoothness)
+        self.spatial_smoothness = float(spatial_smoothness)
+        self.smoothness_noise_std = float(smoothness_noise_std)
         if _init_setup_model:
             self._setup_model()
 
@@ -176,8 +197,69 @@ class DRL(TD3):
             polyak_update(self.actor_batch_norm_stats, self._deployed_batch_norm_stats, 1.0)
 
     def _train_networks(self, gradient_steps: int, batch_size: int) -> None:
-        """The networks' update of one ``train`` call: TD3's."""
-        super().train(gradient_steps, batch_size)
+        """The networks' update of one ``train`` call: TD3's, with the smoothness terms when they are on."""
+        if self.smoothing:
+            self._train_smoothed(gradient_steps, batch_size)
+        else:
+            super().train(gradient_steps, batch_size)
+
+    @property
+    def smoothing(self) -> bool:
+        """Whether the actor's loss has CAPS's smoothness terms (``temporal_smoothness`` or ``spatial_smoothness``)."""
+        return self.temporal_smoothness > 0.0 or self.spatial_smoothness > 0.0
+
+    def smoothness_loss(
+        self, observations: th.Tensor, next_observations: th.Tensor, dones: th.Tensor, actions: th.Tensor
+    ) -> th.Tensor:
+        """CAPS's weighted temporal and spatial terms for a batch whose actor actions are ``actions``."""
+        loss = actions.new_zeros(())
+        if self.temporal_smoothness > 0.0:
+            gap = (self.actor(next_observations) - actions).square().sum(dim=1, keepdim=True)
+            loss = loss + self.temporal_smoothness * ((1.0 - dones) * gap).mean()
+        if self.spatial_smoothness > 0.0:
+            noisy = observations + th.randn_like(observations).mul_(self.smoothness_noise_std)
+            loss = loss + self.spatial_smoothness * (self.actor(noisy) - actions).square().sum(dim=1).mean()
+        return loss
+
+    def _train_smoothed(self, gradient_steps: int, batch_size: int) -> None:
+        """SB3's TD3 update with the actor's loss -Q / mean |Q| plus :meth:`smoothness_loss`."""
+        assert self.replay_buffer is not None
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        actor_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            with th.no_grad():
+                noise = th.randn_like(data.actions).mul_(self.target_policy_noise)
+                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+                next_actions = (self.actor_target(data.next_observations) + noise).clamp(-1.0, 1.0)
+                next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1).min(dim=1, keepdim=True)[0]
+                target_q = data.rewards + (1 - data.dones) * discounts * next_q
+            critic_loss = sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
+            assert isinstance(critic_loss, th.Tensor)
+            critic_losses.append(critic_loss.item())
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+            if self._n_updates % self.policy_delay == 0:
+                actions = self.actor(data.observations)
+                q_policy = self.critic.q1_forward(data.observations, actions)
+                actor_loss = -(q_policy / q_policy.abs().mean().detach().clamp_min(1e-6)).mean()
+                actor_loss = actor_loss + self.smoothness_loss(data.observations, data.next_observations, data.dones, actions)
+                actor_losses.append(actor_loss.item())
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+                self.actor.optimizer.step()
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
+                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        if actor_losses:
+            self.logger.record("train/actor_loss", np.mean(actor_losses))
+        self.logger.record("train/critic_loss", np.mean(critic_losses))
 
     @classmethod
     def load(

@@ -225,6 +225,9 @@ class EADRL(DRL):
     windows restart, the stage does not). The pool is not part of the zip: use
     ``save_replay_buffer``/``load_replay_buffer``.
 
+    CAPS's smoothness terms (``temporal_smoothness``, ``spatial_smoothness``, as in DRL) join the actor's loss in both
+    stages when they are on: added to the regression in stage 1 and during the release, to TD3's loss after it.
+
     DRL parameters as :class:`~eadrl.algorithms.drl.drl.DRL` (``replay_buffer_class`` must be a
     :class:`~eadrl.algorithms.common.classic_buffer.ClassicBehaviourReplayBuffer`; ``n_steps`` must be 1).
 
@@ -288,6 +291,9 @@ class EADRL(DRL):
         action_noise: ActionNoise | None = None,
         exploration_noise_std: float = 0.1,
         deployed_actor_tau: float = 0.0,
+        temporal_smoothness: float = 0.0,
+        spatial_smoothness: float = 0.0,
+        smoothness_noise_std: float = 0.05,
         replay_buffer_class: type[ReplayBuffer] | None = ClassicBehaviourReplayBuffer,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -395,6 +401,9 @@ class EADRL(DRL):
             action_noise=action_noise,
             exploration_noise_std=exploration_noise_std,
             deployed_actor_tau=deployed_actor_tau,
+            temporal_smoothness=temporal_smoothness,
+            spatial_smoothness=spatial_smoothness,
+            smoothness_noise_std=smoothness_noise_std,
             replay_buffer_class=replay_buffer_class,
             replay_buffer_kwargs=replay_buffer_kwargs,
             optimize_memory_usage=optimize_memory_usage,
@@ -846,6 +855,10 @@ class EADRL(DRL):
                     q_policy = self.critic.q1_forward(data.observations, actions)
                     q_policy = q_policy / q_policy.abs().mean().detach().clamp_min(1e-6)
                     actor_loss = (1.0 - release) * actor_loss - release * q_policy.mean()
+                if self.smoothing:
+                    actor_loss = actor_loss + self.smoothness_loss(
+                        data.observations, data.next_observations, data.dones, actions
+                    )
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
