@@ -112,3 +112,10 @@ def test_eadrl_passes_the_weights_on() -> None:
     model = EADRL("MlpPolicy", gym.make("Pendulum-v1"), temporal_smoothness=0.3, policy_kwargs=SMALL, device="cpu")
     assert model.temporal_smoothness == 0.3 and model.spatial_smoothness == 0.0 and model.smoothing
     assert np.isclose(model.smoothness_noise_std, 0.05)
+
+
+def test_a_model_saved_before_the_terms_loads_with_them_off() -> None:
+    from eadrl.cli import BUNDLED_EBG_MODEL  # saved before the terms existed
+
+    model = load_model(BUNDLED_EBG_MODEL, EADRL)
+    assert not model.smoothing and (model.temporal_smoothness, model.spatial_smoothness) == (0.0, 0.0)
