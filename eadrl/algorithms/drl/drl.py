@@ -15,7 +15,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise, NormalActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from stable_baselines3.td3.td3 import TD3
 from torch.nn import functional as F
@@ -221,6 +221,27 @@ class DRL(TD3):
             loss = loss + self.spatial_smoothness * (self.actor(noisy) - actions).square().sum(dim=1).mean()
         return loss
 
+    def _critic_step(self, data: ReplayBufferSamples, next_actions: th.Tensor) -> float:
+        """One gradient step of the twin critics toward TD3's clipped double-Q target, the successors acting
+        ``next_actions``; returns the critic loss."""
+        with th.no_grad():
+            next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1).min(dim=1, keepdim=True)[0]
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            target_q = data.rewards + (1 - data.dones) * discounts * next_q
+        critic_loss = sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
+        assert isinstance(critic_loss, th.Tensor)
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic.optimizer.step()
+        return critic_loss.item()
+
+    def _update_targets(self) -> None:
+        """TD3's Polyak step of the target critic and actor (batch-norm statistics copied)."""
+        polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+        polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+        polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
+        polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+
     def _train_smoothed(self, gradient_steps: int, batch_size: int) -> None:
         """SB3's TD3 update with the actor's loss -Q / mean |Q| plus :meth:`smoothness_loss`."""
         assert self.replay_buffer is not None
@@ -230,19 +251,11 @@ class DRL(TD3):
         for _ in range(gradient_steps):
             self._n_updates += 1
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            discounts = data.discounts if data.discounts is not None else self.gamma
             with th.no_grad():
                 noise = th.randn_like(data.actions).mul_(self.target_policy_noise)
                 noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
                 next_actions = (self.actor_target(data.next_observations) + noise).clamp(-1.0, 1.0)
-                next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1).min(dim=1, keepdim=True)[0]
-                target_q = data.rewards + (1 - data.dones) * discounts * next_q
-            critic_loss = sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
-            assert isinstance(critic_loss, th.Tensor)
-            critic_losses.append(critic_loss.item())
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
+            critic_losses.append(self._critic_step(data, next_actions))
             if self._n_updates % self.policy_delay == 0:
                 actions = self.actor(data.observations)
                 q_policy = self.critic.q1_forward(data.observations, actions)
@@ -252,10 +265,7 @@ class DRL(TD3):
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
                 self.actor.optimizer.step()
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
-                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+                self._update_targets()
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if actor_losses:
             self.logger.record("train/actor_loss", np.mean(actor_losses))

@@ -32,7 +32,6 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
 from eadrl.algorithms.common.classic_buffer import ClassicBehaviourReplayBuffer
@@ -836,14 +835,7 @@ class EADRL(DRL):
                 next_actions = noisy.clamp(-1.0, 1.0)
                 if self.stage == 1:
                     next_actions = points[th.cdist(next_actions, points).argmin(dim=1)]
-                next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1).min(dim=1, keepdim=True)[0]
-                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
-            critic_loss = sum(F.mse_loss(q, target_q) for q in self.critic(data.observations, data.actions))
-            assert isinstance(critic_loss, th.Tensor)
-            critic_losses.append(critic_loss.item())
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
+            critic_losses.append(self._critic_step(data, next_actions))
             if self._n_updates % self.policy_delay == 0:
                 with th.no_grad():
                     n, m = len(data.observations), len(points)
@@ -869,10 +861,7 @@ class EADRL(DRL):
                     explorer.optimizer.zero_grad()
                     explorer_loss.backward()
                     explorer.optimizer.step()
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
-                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+                self._update_targets()
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if actor_losses:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
