@@ -11,8 +11,8 @@ Pendulum-v1: {}
 # policy most of the time, which drives as the classical controller of the zero action does (RESULTS.md, "The
 # deployment gate"), so it is not a default.
 # CAPS's smoothness terms (temporal_smoothness, spatial_smoothness) stay 0: at 0.1 each they end the bang-bang
-# heading action but raise EADRL's dispersion across time on the sea to 1.48x TD3's (RESULTS.md, "CAPS's smoothness
-# terms on the sea").
+# heading action but raise EADRL's dispersion across time on the sea to 1.48x TD3's (RESULTS.md, "CAPS's
+# smoothness terms").
 # On the sea and the road the classic states are the declared cells refined by leaders (the "auto" partition) with
 # up to 2,048 of them: `python benchmarks/classic_states.py --world sea --episodes 100` (LOS, 15,251 observations)
 # opens 515-591 at radius 0.1, and the declared cells alone leave a median quantisation error of 0.37 (sea) and put

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3 import TD3
 
 from eadrl.algorithms import DRL, EADRL
 from eadrl.algorithms.common.model_files import load_model, save_model
@@ -76,19 +77,18 @@ def test_a_heavy_temporal_weight_makes_the_actor_smoother_on_its_own_data(algori
     assert gaps[1] < 0.5 * gaps[0]
 
 
-def test_without_the_terms_the_update_is_sb3s_td3() -> None:
-    """Off (the default), DRL trains through SB3's own ``TD3.train``: the same weights as with the terms' code absent."""
-    off = _drl()
-    off.learn(200)
-    calls = []
-    model = _drl()
-    original = type(model)._train_smoothed
-    model._train_smoothed = lambda *args: calls.append(args) or original(model, *args)  # type: ignore[method-assign]
-    model.learn(200)
-    assert not calls
-    th.testing.assert_close(
-        th.cat([p.flatten() for p in model.actor.parameters()]), th.cat([p.flatten() for p in off.actor.parameters()])
-    )
+def test_without_the_terms_the_update_is_sb3s_td3(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Off (the default), every update is SB3's own ``TD3.train`` and the smoothed loop is never entered; on, the
+    other way round."""
+    td3_train, smoothed = TD3.train, DRL._train_smoothed
+    calls: list[str] = []
+    monkeypatch.setattr(TD3, "train", lambda self, *args: calls.append("td3") or td3_train(self, *args))
+    monkeypatch.setattr(DRL, "_train_smoothed", lambda self, *args: calls.append("smoothed") or smoothed(self, *args))
+    _drl().learn(80)
+    assert calls and set(calls) == {"td3"}
+    calls.clear()
+    _drl(temporal_smoothness=0.1).learn(80)
+    assert calls and set(calls) == {"smoothed"}
 
 
 def test_the_weights_are_saved_and_loaded(tmp_path: Path) -> None:
