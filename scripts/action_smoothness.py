@@ -56,13 +56,19 @@ def main() -> None:
     parser.add_argument("--config", help="YAML env settings over the suite's episodes (the models' action interface)")
     parser.add_argument("--episodes", type=int, default=None, help="the suite's first N episodes (default: all)")
     args = parser.parse_args()
-    suite = get_suite(args.suite)
-    if args.config:
-        suite = suite.with_config(Path(args.config))
-    per_model = {}
-    for spec in args.models:
-        trace = pd.DataFrame(evaluate_policy(make_policy(spec, args.algorithm), suite, args.episodes)[1])
-        per_model[spec] = action_smoothness(trace)
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    try:  # every input checked before the first episode runs
+        suite = get_suite(args.suite)
+        if args.config:
+            suite = suite.with_config(Path(args.config))
+        policies = {spec: make_policy(spec, args.algorithm) for spec in args.models}
+    except (ValueError, FileNotFoundError) as error:
+        parser.error(str(error))
+    per_model = {
+        spec: action_smoothness(pd.DataFrame(evaluate_policy(policy, suite, args.episodes)[1]))
+        for spec, policy in policies.items()
+    }
     print("| model | action | share beyond ±0.9 | mean squared change per decision | mean abs |")
     print("|---|---|---|---|---|")
     for spec, table in per_model.items():

@@ -39,3 +39,18 @@ def test_a_classical_policy_on_two_sea_episodes() -> None:
     rows = [line for line in result.stdout.splitlines() if line.startswith("| los |")]
     # LOS acts with the zero action: nothing saturated, no change
     assert [row.split(" | ")[2:4] for row in rows] == [["0.000", "0.0000"], ["0.000", "0.0000"]]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--suite", "no-such-suite", "--models", "los"], "unknown suite 'no-such-suite'"),
+        (["--suite", "ebg", "--episodes", "0", "--models", "los"], "--episodes must be at least 1, got 0"),
+        (["--suite", "ebg", "--models", "no/such/model.zip"], "no saved model at no/such/model.zip"),
+        (["--suite", "ebg", "--models", "no-such-controller"], "no-such-controller"),
+    ],
+)
+def test_bad_arguments_stop_with_one_clear_line(args: list[str], message: str) -> None:
+    result = run_script("action_smoothness", *args)
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
