@@ -193,9 +193,10 @@ def _replay(args: argparse.Namespace) -> int:
                 f"({summary[f'{key}_pair']}, t = {summary[f'{key}_time_s'] / 60:.1f} min)"
             )
     for row in sorted(result.rows, key=lambda r: str(r["agent"])):
+        error_m = row["trajectory_length_error_m"]
         print(
             f"  {row['agent']}: {row['termination_reason']:<9} min distance {row['min_distance_m']:6.0f} m  "
-            f"trajectory length error {row['trajectory_length_error_m']:7.0f} m"
+            + (f"trajectory length error {error_m:7.0f} m" if math.isfinite(error_m) else "trajectory length error -")
         )
     files = [str(out / name) for name in summary["files"]]
     if film is not None:
@@ -420,6 +421,8 @@ def _format_interval(value: dict[str, float]) -> str:
 def _evaluate(args: argparse.Namespace) -> int:
     import json
 
+    import torch
+
     from eadrl.envs.common.trace import STEP_COLUMNS
     from eadrl.evaluation.metrics import aggregate
     from eadrl.evaluation.policy import make_policy, policy_world
@@ -427,6 +430,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from eadrl.evaluation.runner import check_policy_world, evaluate_policy
     from eadrl.evaluation.suites import get_suite
 
+    torch.set_num_threads(args.threads)  # a learned policy's results must not depend on the machine's core count
     suite = get_suite(args.suite)
     if args.config:
         suite = suite.with_config(Path(args.config))
@@ -743,6 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"env settings over the suite's (e.g. a run folder's {ENV_CONFIG_FILE}, to evaluate on the training env)",
     )
     evaluate.add_argument("--out", type=_out_folder, required=True, help="output folder")
+    evaluate.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default: 1)")
     evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluate.set_defaults(handler=_evaluate)
     compare = commands.add_parser("compare", help="train algorithms x seeds under one protocol and summarise stability")

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import torch
 
 from eadrl.evaluation.policy import make_policy
 from eadrl.evaluation.runner import evaluate_policy
@@ -58,6 +59,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    torch.set_num_threads(1)  # a learned policy's actions must not depend on the machine's core count
     try:  # every input checked before the first episode runs
         suite = get_suite(args.suite)
         if args.config:

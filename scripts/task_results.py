@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import torch
 
 from eadrl.evaluation.policy import make_policy
 from eadrl.evaluation.runner import evaluate_policy
@@ -46,8 +47,7 @@ COLUMNS = {
         ("collision", "collision"),
         ("domain_violation", "domain violation"),
         ("unsafe", "collision + domain violation"),
-        ("trajectory_length_error_m", "trajectory length error [m]"),
-        ("arrived_trajectory_length_error_m", "trajectory length error of arrivals [m]"),
+        ("trajectory_length_error_m", "trajectory length error of arrivals [m]"),
         ("return", "return"),
     ),
     "road": (
@@ -64,11 +64,10 @@ COLUMNS = {
 
 
 def _with_derived(rows: pd.DataFrame, world: str) -> pd.DataFrame:
-    """Sea: ``unsafe`` (collision + domain violation) and the trajectory length error of arrived episodes."""
+    """Sea: ``unsafe`` (collision + domain violation)."""
     if world != "sea":
         return rows
-    arrived_error = rows["trajectory_length_error_m"].where(rows["arrived"] == 1)
-    return rows.assign(unsafe=rows["collision"] + rows["domain_violation"], arrived_trajectory_length_error_m=arrived_error)
+    return rows.assign(unsafe=rows["collision"] + rows["domain_violation"])
 
 
 def _cell(values: np.ndarray) -> str:
@@ -102,6 +101,7 @@ def _evaluate(spec: str, algorithm: str | None, suite_name: str, config: str | N
     cached = out / "rows" / name / f"{suite_name}.csv"
     if cached.is_file():
         return pd.read_csv(cached)
+    torch.set_num_threads(1)  # a learned policy's rows must not depend on the machine's core count
     suite = get_suite(suite_name)
     if config:
         suite = suite.with_config(Path(config))

@@ -104,6 +104,7 @@ def test_replay_refuses_a_model_of_another_observation_size(tmp_path: Path, caps
         (["replay", "--algorithm", "PPO"], "invalid choice: 'PPO'"),
         (["replay", "--suite-episodes", "-1"], "expected an integer >= 0, got -1"),
         (["replay", "--threads", "0"], "expected a positive integer, got 0"),
+        (["evaluate", "--policy", "los", "--suite", "ebg", "--out", "x", "--threads", "0"], "expected a positive integer, got 0"),
         (["replay", "--seed", "1.5"], "argument --seed: expected an integer >= 0, got '1.5'"),
         (["demo", "--video", "demo.png"], "argument --video: expected a .gif or .mp4 file, got 'demo.png'"),
         (["replay", "--video", "x.gif", "--video-every", "0"], "argument --video-every: expected a positive integer, got 0"),
@@ -214,8 +215,12 @@ def test_train_takes_algorithm_settings_by_hyperparams(tmp_path: Path) -> None:
 
 
 def test_evaluate_writes_rows_aggregates_and_a_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import torch
+
+    torch.set_num_threads(2)
     out = tmp_path / "los"
     assert main(["evaluate", "--policy", "los", "--suite", "imazu", "--episodes", "3", "--out", str(out), "--quiet"]) == 0
+    assert torch.get_num_threads() == 1  # --threads 1 by default: a model's rows the same on any machine
     episodes = pd.read_csv(out / "episodes.csv")
     assert list(episodes["kind"]) == ["imazu-01", "imazu-02", "imazu-03"] and set(episodes["policy"]) == {"los"}
     metrics = json.loads((out / "metrics.json").read_text())

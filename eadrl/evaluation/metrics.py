@@ -13,7 +13,9 @@ A row is one controlled vehicle's episode. Sea rows (:data:`SEA_METRICS`):
   failed, or turned to port: Rule 17), their sum per encounter ``colregs_violations_per_encounter`` (NaN without
   an encounter) and ``colregs_encounters``; ``colregs_give_way_compliance``: the monitor's share of decided
   give-way encounters handled early, substantially and to starboard (NaN without one);
-* ``trajectory_length_error_m``: sailed path length minus the preset path's (the paper's measure);
+* ``trajectory_length_error_m``: sailed path length minus the preset path's (the paper's measure), if it arrived,
+  else NaN (a path left, or cut short by a collision, has no comparable length: counted, a vessel that stopped
+  early would lower the mean);
 * ``cross_track_rms_m``, ``heading_rate_rms_deg_s``: root mean square over the decision steps;
 * ``time_to_arrive_s``: episode duration if it arrived, else NaN.
 
@@ -96,7 +98,7 @@ def sea_episode_row(episode: dict[str, Any], steps: Sequence[dict[str, Any]], le
         "colregs_rule17_violations": rule17,
         "colregs_violations_per_encounter": (rule16 + rule14_15 + rule17) / encounters if encounters else math.nan,
         "colregs_give_way_compliance": episode["colregs_give_way_compliance_rate"],
-        "trajectory_length_error_m": episode["trajectory_length_error_m"],
+        "trajectory_length_error_m": episode["trajectory_length_error_m"] if reason == "arrived" else math.nan,
         "cross_track_rms_m": _rms(steps, "cross_track_m"),
         "heading_rate_rms_deg_s": math.degrees(_rms(steps, "yaw_rate_rad_s")),
         "time_to_arrive_s": episode["duration_s"] if reason == "arrived" else math.nan,

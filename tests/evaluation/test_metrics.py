@@ -39,7 +39,7 @@ def test_sea_row_from_a_hand_computed_episode() -> None:
         1.0, 1.0, 1.0,
     )  # fmt: skip
     assert row["colregs_violations_per_encounter"] == pytest.approx(1.5)
-    assert row["time_to_arrive_s"] == 15.0
+    assert row["time_to_arrive_s"] == 15.0 and row["trajectory_length_error_m"] == -40.0
 
 
 def test_sea_row_of_a_collision_without_encounters() -> None:
@@ -47,6 +47,7 @@ def test_sea_row_of_a_collision_without_encounters() -> None:
     row = sea_episode_row(_sea_episode(termination_reason="collision", colregs_n_encounters=0.0), steps, 100.0)
     assert row["collision"] == 1 and row["arrived"] == 0 and row["domain_violation"] == 0
     assert math.isnan(row["time_to_arrive_s"]) and math.isnan(row["colregs_violations_per_encounter"])
+    assert math.isnan(row["trajectory_length_error_m"])  # the path was cut short: no comparable length
 
 
 def test_road_row_from_a_hand_computed_episode() -> None:
