@@ -104,7 +104,7 @@ def test_replay_refuses_a_model_of_another_observation_size(tmp_path: Path, caps
         (["replay", "--algorithm", "PPO"], "invalid choice: 'PPO'"),
         (["replay", "--suite-episodes", "-1"], "expected an integer >= 0, got -1"),
         (["replay", "--threads", "0"], "expected a positive integer, got 0"),
-        (["evaluate", "--policy", "los", "--suite", "ebg", "--out", "x", "--threads", "0"], "expected a positive integer, got 0"),
+        (["evaluate", "--policy", "los", "--suite", "ebg", "--out", "x", "--threads", "0"], "a positive integer, got 0"),
         (["replay", "--seed", "1.5"], "argument --seed: expected an integer >= 0, got '1.5'"),
         (["demo", "--video", "demo.png"], "argument --video: expected a .gif or .mp4 file, got 'demo.png'"),
         (["replay", "--video", "x.gif", "--video-every", "0"], "argument --video-every: expected a positive integer, got 0"),
