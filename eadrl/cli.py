@@ -45,8 +45,9 @@ BUNDLED_EBG_MODEL = MODELS_DIR / "eadrl_singapore_ebg.zip"
 ENV_CONFIG_FILE = "env_config.yaml"
 #: how the bundled model was trained (``models/README.md``), for the message when it no longer fits the env
 BUNDLED_EBG_RETRAIN = (
-    "eadrl train --env sea-parallel --vessels 5 --steps 300000 --gradient-steps 5 --seed 0 --out runs/ebg_model_g5, "
-    "then pass --model runs/ebg_model_g5/model.zip (or copy it to models/eadrl_singapore_ebg.zip and update its digest in "
+    "eadrl train --env sea-parallel --vessels 5 --steps 300000 --gradient-steps 5 --seed 0 --hyperparams "
+    "temporal_smoothness=0.1 spatial_smoothness=0.1 deployed_actor_tau=0.0001 --out runs/ebg_model, "
+    "then pass --model runs/ebg_model/model.zip (or copy it to models/eadrl_singapore_ebg.zip and update its digest in "
     "models/SHA256SUMS, models/README.md)"
 )
 #: ``--trust-model`` of the commands that load a saved model (:func:`eadrl.algorithms.common.model_files.load_model`)

@@ -4,8 +4,8 @@
 Pendulum-v1: {}
 # deployed_actor_tau stays 0 (EADRL acts with its actor, as TD3 does) on every env here. On the sea 0.0001 (an
 # average of the actor's weights over 10,000 gradient steps) is what meets the stability goal of issue 11 and 0 is
-# what the study's `EADRL` rows and the bundled model were trained with (RESULTS.md "Training stability"); a
-# bundled-model candidate trained with 0.0001 was not bundled (RESULTS.md, the EBG section). The one setting that
+# what the study's `EADRL` rows were trained with (RESULTS.md "Training stability"); the bundled model is trained
+# with 0.0001 and CAPS's terms at 0.1 each, on its command line (models/README.md). The one setting that
 # meets that goal on the sea and on the road adds the deployment gate judged on validation episodes
 # (`deployment_gate_episodes=10 deployment_gate_validation=true`, off here): it does so by deploying stage 1's
 # policy most of the time, which drives as the classical controller of the zero action does (RESULTS.md, "The

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -114,8 +116,18 @@ def test_eadrl_passes_the_weights_on() -> None:
     assert np.isclose(model.smoothness_noise_std, 0.05)
 
 
-def test_a_model_saved_before_the_terms_loads_with_them_off() -> None:
-    from eadrl.cli import BUNDLED_EBG_MODEL  # saved before the terms existed
-
-    model = load_model(BUNDLED_EBG_MODEL, EADRL)
+def test_a_model_saved_before_the_terms_loads_with_them_off(tmp_path: Path) -> None:
+    saved = tmp_path / "with_terms.zip"
+    save_model(EADRL("MlpPolicy", "Pendulum-v1", temporal_smoothness=0.3, policy_kwargs=SMALL, device="cpu"), saved)
+    before = tmp_path / "before_the_terms.zip"  # the same zip without the fields, as models saved before d39b262 are
+    with zipfile.ZipFile(saved) as source, zipfile.ZipFile(before, "w") as target:
+        for item in source.infolist():
+            content = source.read(item)
+            if item.filename == "data":
+                data = json.loads(content)
+                assert {"temporal_smoothness", "spatial_smoothness", "smoothness_noise_std"} <= set(data)
+                content = json.dumps({k: v for k, v in data.items() if "smoothness" not in k}).encode()
+            target.writestr(item, content)
+    assert load_model(saved, EADRL).temporal_smoothness == 0.3
+    model = load_model(before, EADRL)
     assert not model.smoothing and (model.temporal_smoothness, model.spatial_smoothness) == (0.0, 0.0)
